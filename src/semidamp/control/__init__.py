@@ -1,0 +1,30 @@
+"""Controllers: one protocol (:class:`~semidamp.control.base.Controller`), several laws."""
+
+from __future__ import annotations
+
+from ..params import Scenario
+from ..trajectory import make_trajectory
+from .base import CONTACT, FREE, MODE_NAMES, Command, Controller, Guard, Law, Measurement, PiecewiseController
+from .force import ForceController, SemiActiveForceController
+from .hybrid import HybridController
+from .position import PositionController
+
+__all__ = ["Command", "Controller", "Guard", "Law", "Measurement", "PiecewiseController",
+           "PositionController", "ForceController", "SemiActiveForceController",
+           "HybridController", "make_controller", "FREE", "CONTACT", "MODE_NAMES"]
+
+
+def make_controller(scenario: Scenario, *, stiffness: float | None = None) -> HybridController:
+    """The hybrid controller of a scenario: eq. (3) when λ = 0, eq. (9) otherwise.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    stiffness : float, optional
+        k used for x_fd = F_d / k; defaults to the true ``environment.stiffness``.
+    """
+    c = scenario.controller
+    pos = PositionController(c.mass, c.kp1, c.kd, make_trajectory(scenario.trajectory))
+    k = scenario.environment.stiffness if stiffness is None else stiffness
+    force = SemiActiveForceController(c.force_desired, c.kp2, c.bf, c.lam, c.bv_max, k)
+    return HybridController(pos, force)

@@ -1,0 +1,196 @@
+"""The controller protocol and the small value types it speaks in.
+
+A controller is a piecewise law. Its switching surfaces are affine
+:class:`Guard` objects ``g(x, ẋ) = c_x x + c_v ẋ + c_0``; in each region (one sign per
+guard, ``+1`` where g >= 0) its output is a :class:`Law`
+
+    F_c = p(t) + k_x x + k_v ẋ + k_F F − b_v(x) ẋ,   b_v(x) = b_v0 + b_v1 (x − x_c),
+
+which covers eqs. (3) and (9) exactly. The simulator reads guards and laws to solve
+each region exactly (or to integrate it, where b_v1 ≠ 0); a real robot loop only calls
+:meth:`Controller.step`. Both paths evaluate the same :class:`Law`, so they cannot
+disagree.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple, Protocol, runtime_checkable
+
+import numpy as np
+
+__all__ = ["Guard", "Law", "Measurement", "Command", "Controller", "PiecewiseController",
+           "FREE", "CONTACT", "MODE_NAMES", "SURFACE"]
+
+#: Controller mode codes (the ``mode`` array of a result).
+FREE, CONTACT = 0, 1
+MODE_NAMES = ("free", "contact")
+
+
+@dataclass(frozen=True)
+class Guard:
+    """An affine switching surface g(x, ẋ) = c_x x + c_v ẋ + c_0 = 0.
+
+    Parameters
+    ----------
+    cx, cv, c0 : float
+        Coefficients [1/m·unit, s/m·unit, unit]; only the sign of g matters.
+    name : str
+        Label used in event records.
+    band : float
+        Dead band in units of g (>= 0). A crossing counts only once g passes the
+        boundary by more than ``band``. Use it for surfaces across which the vector
+        field is continuous (a kink such as |x − x_fd|), where a solution resting on
+        the surface would otherwise cross it back and forth at rounding level.
+        Surfaces with a jump (the contact surface) use 0.
+    """
+
+    cx: float
+    cv: float
+    c0: float
+    name: str = ""
+    band: float = 0.0
+
+    def value(self, x: float, xdot: float) -> float:
+        """g(x, ẋ)."""
+        return self.cx * x + self.cv * xdot + self.c0
+
+    def sign(self, x: float, xdot: float) -> int:
+        """+1 where g >= 0 (the boundary belongs to the positive side), else −1."""
+        return 1 if self.value(x, xdot) >= 0.0 else -1
+
+
+#: The surface x = 0 of eq. (2): physical contact is x > 0, force control x >= 0.
+SURFACE = Guard(cx=1.0, cv=0.0, c0=0.0, name="surface")
+
+
+@dataclass(frozen=True)
+class Law:
+    """Control force in one region: F_c = p(t) + k_x x + k_v ẋ + k_F F − b_v(x) ẋ.
+
+    Parameters
+    ----------
+    offset : tuple of float
+        Ascending coefficients of p(t) [N, N/s, ...] in absolute time t.
+    kx : float
+        Position feedback [N/m].
+    kv : float
+        Velocity feedback [N·s/m] (fixed damping enters here with a minus sign).
+    kF : float
+        Force feedback [-].
+    bv0, bv1, xc : float
+        Virtual damping b_v(x) = b_v0 + b_v1 (x − x_c) [N·s/m], [N·s/m²], [m].
+    mode : int
+        :data:`FREE` or :data:`CONTACT`.
+    """
+
+    offset: tuple[float, ...]
+    kx: float = 0.0
+    kv: float = 0.0
+    kF: float = 0.0
+    bv0: float = 0.0
+    bv1: float = 0.0
+    xc: float = 0.0
+    mode: int = FREE
+
+    @property
+    def linear(self) -> bool:
+        """True when the law is affine in the state (b_v does not depend on x)."""
+        return self.bv1 == 0.0
+
+    def offset_at(self, t: float) -> float:
+        """p(t) [N] (Horner's rule)."""
+        acc = 0.0
+        for c in reversed(self.offset):
+            acc = acc * t + c
+        return acc
+
+    def damping(self, x):
+        """Virtual damping b_v(x) [N·s/m] (scalar or array)."""
+        return self.bv0 + self.bv1 * (np.asarray(x, dtype=float) - self.xc)
+
+    def evaluate(self, t: float, x: float, xdot: float, force: float) -> float:
+        """F_c [N] at one instant."""
+        bv = self.bv0 + self.bv1 * (x - self.xc)
+        return self.offset_at(t) + self.kx * x + self.kv * xdot + self.kF * force - bv * xdot  # eq. (3)/(9)
+
+
+class Measurement(NamedTuple):
+    """What a real robot gives the controller at one instant.
+
+    Parameters
+    ----------
+    x : float
+        Position [m] (surface at 0).
+    xdot : float
+        Velocity [m/s].
+    force : float
+        Measured contact force [N].
+    k_hat, b_hat : float or None
+        The estimator's current estimate of k_e [N/m] and b_e [N·s/m], if any.
+    """
+
+    x: float
+    xdot: float
+    force: float
+    k_hat: float | None = None
+    b_hat: float | None = None
+
+
+class Command(NamedTuple):
+    """A controller output.
+
+    Parameters
+    ----------
+    force : float
+        Commanded force F_c [N].
+    mode : int
+        Active mode (:data:`FREE` or :data:`CONTACT`).
+    damping : float
+        Virtual damping b_v in use [N·s/m].
+    """
+
+    force: float
+    mode: int
+    damping: float = 0.0
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """Protocol shared by every controller (see module docstring)."""
+
+    def reset(self) -> None:
+        """Return to the initial state."""
+
+    def guards(self) -> tuple[Guard, ...]:
+        """The law's switching surfaces (may change when the controller is updated)."""
+
+    def law(self, signs: tuple[int, ...]) -> Law:
+        """The law valid where ``guards()[i]`` has sign ``signs[i]``."""
+
+    def step(self, t: float, measurement: Measurement) -> Command:
+        """Compute the command for one measurement."""
+
+
+class PiecewiseController:
+    """Mixin: derive :meth:`step` from :meth:`guards` and :meth:`law`."""
+
+    def reset(self) -> None:
+        """Stateless by default."""
+
+    def guards(self) -> tuple[Guard, ...]:  # pragma: no cover - overridden
+        return ()
+
+    def law(self, signs: tuple[int, ...]) -> Law:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def signs(self, x: float, xdot: float) -> tuple[int, ...]:
+        """Guard signs at a measured state (+1 where g >= 0)."""
+        return tuple([1 if g.cx * x + g.cv * xdot + g.c0 >= 0.0 else -1 for g in self.guards()])
+
+    def step(self, t: float, measurement: Measurement) -> Command:
+        """Evaluate the law of the measured region (see :class:`Law`)."""
+        x, xdot, force = measurement[0], measurement[1], measurement[2]
+        law = self.law(self.signs(x, xdot))
+        bv = law.bv0 + law.bv1 * (x - law.xc)
+        return Command(law.offset_at(t) + law.kx * x + law.kv * xdot + law.kF * force - bv * xdot, law.mode, bv)

@@ -1,0 +1,111 @@
+"""Force control in contact: eq. (3) second line, and virtual semi-active damping (eq. 9)."""
+
+from __future__ import annotations
+
+import math
+
+from .base import CONTACT, Guard, Law, PiecewiseController
+
+__all__ = ["ForceController", "SemiActiveForceController"]
+
+
+class ForceController(PiecewiseController):
+    """Proportional force control with fixed damping (eq. 3):
+
+        F_c = F_d + k_p2 ΔF − b_f ẋ,   ΔF = F_d − F.
+
+    Parameters
+    ----------
+    force_desired : float
+        F_d [N].
+    kp2 : float
+        Force gain k_p2 [-].
+    bf : float
+        Fixed damping b_f [N·s/m].
+    """
+
+    def __init__(self, force_desired: float, kp2: float, bf: float) -> None:
+        self.force_desired, self.kp2, self.bf = float(force_desired), float(kp2), float(bf)
+        self._laws: dict[tuple[int, ...], Law] = {}
+
+    def _base(self, bv0: float = 0.0, bv1: float = 0.0, xc: float = 0.0) -> Law:
+        fd, kp2 = self.force_desired, self.kp2
+        # eq. (3)/(9): F_d + k_p2 (F_d − F) − (b_f + b_v) ẋ
+        return Law(offset=((1.0 + kp2) * fd,), kF=-kp2, kv=-self.bf, bv0=bv0, bv1=bv1, xc=xc, mode=CONTACT)
+
+    def guards(self) -> tuple[Guard, ...]:
+        return ()
+
+    def law(self, signs: tuple[int, ...] = ()) -> Law:
+        return self._base()
+
+
+class SemiActiveForceController(ForceController):
+    """Force control with virtual semi-active damping, eqs. (7) and (9):
+
+        F_c = F_d + k_p2 ΔF − (b_f + b_v) ẋ,   b_v = min(λ |x − x_fd|, b_v,max).
+
+    Eq. (7) prints ``|x − x_d|``; eq. (9) and the text use the virtual desired
+    position x_fd = F_d / k_e (eq. 5), which is what is implemented here — the x_d of
+    eq. (7) is a typo (x_d is the free-motion trajectory).
+
+    Parameters
+    ----------
+    force_desired, kp2, bf : float
+        As in :class:`ForceController`.
+    lam : float
+        λ [N·s/m²], >= 0.
+    bv_max : float
+        b_v,max [N·s/m]; ``inf`` for no saturation.
+    stiffness : float
+        The environment stiffness used for x_fd = F_d / k [N/m] (the true k_e when the
+        environment is known, or an estimate; see :meth:`set_stiffness`).
+    """
+
+    def __init__(self, force_desired: float, kp2: float, bf: float, lam: float,
+                 bv_max: float, stiffness: float) -> None:
+        super().__init__(force_desired, kp2, bf)
+        self.lam, self.bv_max = float(lam), float(bv_max)
+        self._initial_stiffness = float(stiffness)
+        self.set_stiffness(stiffness)
+
+    def reset(self) -> None:
+        self.set_stiffness(self._initial_stiffness)
+
+    def set_stiffness(self, stiffness: float) -> None:
+        """Use stiffness k [N/m] (> 0) for x_fd = F_d / k from now on."""
+        if not (stiffness > 0.0 and math.isfinite(stiffness)):
+            raise ValueError(f"stiffness must be positive and finite, got {stiffness!r}")
+        self.stiffness = float(stiffness)
+        self.x_fd = self.force_desired / self.stiffness  # eq. (5)
+        self._guards = self._make_guards()
+        self._laws = {}
+
+    def _make_guards(self) -> tuple[Guard, ...]:
+        if self.lam == 0.0:
+            return ()
+        band = 1e-10 * self.x_fd + 1e-15  # b_v is continuous across these surfaces
+        guards = [Guard(1.0, 0.0, -self.x_fd, "x_fd", band)]
+        if math.isfinite(self.bv_max):
+            w = self.bv_max / self.lam  # |x − x_fd| at which b_v saturates
+            guards += [Guard(1.0, 0.0, -(self.x_fd + w), "bv_max+", band),
+                       Guard(1.0, 0.0, -(self.x_fd - w), "bv_max-", band)]
+        return tuple(guards)
+
+    def guards(self) -> tuple[Guard, ...]:
+        return self._guards
+
+    def law(self, signs: tuple[int, ...] = ()) -> Law:
+        law = self._laws.get(signs)
+        if law is None:
+            law = self._laws[signs] = self._region_law(signs)
+        return law
+
+    def _region_law(self, signs: tuple[int, ...]) -> Law:
+        if self.lam == 0.0:
+            return self._base()
+        above = signs[0] > 0
+        if len(signs) == 3 and (signs[1] > 0 or signs[2] < 0):
+            return self._base(bv0=self.bv_max)  # eq. (7): saturated at b_v,max
+        # eq. (7)/(9): b_v = λ |x − x_fd| = ±λ (x − x_fd)
+        return self._base(bv1=self.lam if above else -self.lam, xc=self.x_fd)

@@ -1,0 +1,42 @@
+"""The hybrid switch of eq. (3): position control while x < 0, force control while x >= 0."""
+
+from __future__ import annotations
+
+from .base import SURFACE, Guard, Law, PiecewiseController
+from .force import ForceController
+from .position import PositionController
+
+__all__ = ["HybridController"]
+
+
+class HybridController(PiecewiseController):
+    """Switch between a position and a force controller on the measured position.
+
+    The first guard is the surface x = 0; x >= 0 selects the force controller, as
+    in eq. (3). The force controller's own guards follow.
+
+    Parameters
+    ----------
+    position : PositionController
+    force : ForceController
+    """
+
+    def __init__(self, position: PositionController, force: ForceController) -> None:
+        self.position, self.force = position, force
+        self._force_guards: tuple[Guard, ...] | None = None
+        self._guards: tuple[Guard, ...] = ()
+
+    def reset(self) -> None:
+        self.position.reset()
+        self.force.reset()
+
+    def guards(self) -> tuple[Guard, ...]:
+        fg = self.force.guards()
+        if fg is not self._force_guards:  # rebuilt only when the force law changes
+            self._force_guards, self._guards = fg, (SURFACE,) + fg
+        return self._guards
+
+    def law(self, signs: tuple[int, ...]) -> Law:
+        if signs[0] >= 0:  # eq. (3): x >= 0
+            return self.force.law(signs[1:])
+        return self.position.law(())

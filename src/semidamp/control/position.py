@@ -1,0 +1,41 @@
+"""Resolved-acceleration PD for free motion, eq. (3) first line."""
+
+from __future__ import annotations
+
+from numpy.polynomial import polynomial as P
+
+from ..trajectory import PolynomialTrajectory
+from .base import FREE, Guard, Law, PiecewiseController
+
+__all__ = ["PositionController"]
+
+
+class PositionController(PiecewiseController):
+    """F_c = M ẍ_d + k_p1 Δx + k_d Δẋ with Δx = x_d − x, Δẋ = ẋ_d − ẋ (eq. 3).
+
+    Parameters
+    ----------
+    mass : float
+        The controller's model mass M [kg].
+    kp1 : float
+        Position gain k_p1 [N/m].
+    kd : float
+        Velocity gain k_d [N·s/m].
+    trajectory : PolynomialTrajectory
+        x_d(t).
+    """
+
+    def __init__(self, mass: float, kp1: float, kd: float, trajectory: PolynomialTrajectory) -> None:
+        self.mass, self.kp1, self.kd, self.trajectory = float(mass), float(kp1), float(kd), trajectory
+        c = list(trajectory.coefficients)
+        xd, vd, ad = c, P.polyder(c) if len(c) > 1 else [0.0], P.polyder(c, 2) if len(c) > 2 else [0.0]
+        # eq. (3): M ẍ_d + k_p1 x_d + k_d ẋ_d, then − k_p1 x − k_d ẋ
+        offset = P.polyadd(P.polyadd(self.mass * P.polyadd([0.0], ad), self.kp1 * P.polyadd([0.0], xd)),
+                           self.kd * P.polyadd([0.0], vd))
+        self._law = Law(offset=tuple(float(v) for v in offset), kx=-self.kp1, kv=-self.kd, mode=FREE)
+
+    def guards(self) -> tuple[Guard, ...]:
+        return ()
+
+    def law(self, signs: tuple[int, ...] = ()) -> Law:
+        return self._law

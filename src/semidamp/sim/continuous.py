@@ -1,0 +1,200 @@
+"""Continuous-time control (the paper's simulations).
+
+The closed loop is piecewise: each region of the guard signs has one control
+:class:`~semidamp.control.base.Law` and one contact piece. Linear regions (every
+region when λ = 0) are solved exactly by matrix exponentials on a grid finer than a
+quarter of the fastest time scale; regions with b_v = λ|x − x_fd| are integrated with
+DOP853 at ``sim.rtol``/``sim.atol``. Guard crossings are located on the dense solution
+(see :mod:`semidamp.sim.events`) and the solution restarts on the other side.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import DOP853, OdeSolution
+
+from ..control.base import Law
+from .common import GuardSet, event_record, snap
+from .events import find_first_crossing
+from .linear import continuous_matrix, expm, power_orbit, spectral_radius2
+from .result import Event, Segment
+
+__all__ = ["run_continuous"]
+
+CHUNK = 2048
+#: DOP853 steps may span this many output-grid steps; error control keeps them far
+#: shorter than any motion that could cross a guard and come back within one step.
+MAX_STEP_FACTOR = 20.0
+
+
+def _grid_step(rho: float, output_step: float) -> float:
+    return min(output_step, 0.25 / rho) if rho > 0 else output_step
+
+
+def _linear(A, z0, t0, t_end, h, guards, signs, limit):
+    """Exact solution of ż = A z from t0 until t_end or the first guard crossing."""
+    phi = expm(A * h)
+    ts, zs = [np.array([t0])], [z0[None, :]]
+    tc, z = t0, z0
+    while True:
+        remaining = t_end - tc
+        nfull = int(math.floor(remaining / h * (1 + 1e-12)))
+        n = min(nfull, CHUNK)
+        Zc = power_orbit(phi, z, n) if n > 0 else z[None, :]
+        tcs = tc + h * np.arange(n + 1)
+        last = n == nfull and t_end - tcs[-1] > 1e-14 * max(1.0, abs(t_end))
+        if last:
+            Zc = np.vstack([Zc, expm(A * (t_end - tcs[-1])) @ Zc[-1]])
+            tcs = np.append(tcs, t_end)
+        elif n == nfull:
+            tcs[-1] = t_end
+        bad = ~np.isfinite(Zc[:, :2]).all(axis=1) | (np.abs(Zc[:, 0]) > limit)
+        nb = int(np.argmax(bad)) if bad.any() else None
+        Acc = Zc @ A[1]
+        grid_t, grid_z = tcs, Zc
+
+        def evaluate(t, grid_t=grid_t, grid_z=grid_z):
+            j = min(max(int(np.searchsorted(grid_t, t, side="right")) - 1, 0), len(grid_t) - 1)
+            zz = expm(A * (t - grid_t[j])) @ grid_z[j]
+            return zz[0], zz[1], float(A[1] @ zz)
+
+        stop = nb if nb is not None else len(tcs)
+        hit = find_first_crossing(tcs[:stop], Zc[:stop, 0], Zc[:stop, 1], Acc[:stop], guards, signs, evaluate) \
+            if stop > 1 else None
+        if hit is not None:
+            te, gi = hit
+            j = min(max(int(np.searchsorted(tcs, te, side="right")) - 1, 0), len(tcs) - 1)
+            ze = expm(A * (te - tcs[j])) @ Zc[j]
+            keep = tcs[1:j + 1] if tcs[j] < te else tcs[1:j]
+            nk = len(keep)
+            ts += [keep, np.array([te])]
+            zs += [Zc[1:1 + nk], ze[None, :]]
+            return np.concatenate(ts), np.vstack(zs), (te, gi), None
+        if nb is not None:
+            ts.append(tcs[1:nb + 1])
+            zs.append(Zc[1:nb + 1])
+            return np.concatenate(ts), np.vstack(zs), None, f"diverged at t={tcs[nb]:.6g} s (|x| > {limit:g} m)"
+        ts.append(tcs[1:])
+        zs.append(Zc[1:])
+        tc, z = float(tcs[-1]), Zc[-1]
+        if n == nfull:
+            return np.concatenate(ts), np.vstack(zs), None, None
+
+
+def _nonlinear(law: Law, mass, friction, ke, be, y0, t0, t_end, hmax, guards, signs, rtol, atol, limit):
+    """DOP853 integration of a region with state-dependent damping, with guard location."""
+    # M ẍ = F_c − b ẋ − F_e with F = F_e = ke x + be ẋ (eq. 1, eq. 9)
+    Kx = law.kx + (law.kF - 1.0) * ke
+    Kv = law.kv + (law.kF - 1.0) * be - friction - law.bv0 + law.bv1 * law.xc
+    B1, offset, inv_m = law.bv1, law.offset, 1.0 / mass
+    p0 = offset[0] if len(offset) == 1 else None
+
+    def rhs(t, y):
+        x, v = y
+        p = p0 if p0 is not None else law.offset_at(t)
+        return np.array([v, (p + Kx * x + (Kv - B1 * x) * v) * inv_m])
+
+    solver = DOP853(rhs, t0, np.asarray(y0, dtype=float), t_end, max_step=MAX_STEP_FACTOR * hmax,
+                    rtol=rtol, atol=atol)
+    ts, interps = [t0], []
+    x0, v0 = y0
+    a0 = rhs(t0, y0)[1]
+    hit, message = None, None
+    while solver.status == "running":
+        msg = solver.step()
+        if solver.status == "failed":
+            message = f"integrator failed at t={solver.t:.6g} s: {msg}"
+            break
+        t1 = solver.t
+        x1, v1 = solver.y
+        a1 = rhs(t1, solver.y)[1]
+        dense = solver.dense_output()
+        candidate = False
+        for g, s in zip(guards, signs):
+            h1 = s * (g.cx * x1 + g.cv * v1 + g.c0) + g.band
+            d0 = s * (g.cx * v0 + g.cv * a0)
+            d1 = s * (g.cx * v1 + g.cv * a1)
+            if h1 <= 0.0 or (d0 < 0.0 < d1):
+                candidate = True
+                break
+        if candidate:
+            def evaluate(t, dense=dense):
+                y = dense(t)
+                return y[0], y[1], rhs(t, y)[1]
+            hit = find_first_crossing(np.array([ts[-1], t1]), np.array([x0, x1]), np.array([v0, v1]),
+                                      np.array([a0, a1]), guards, signs, evaluate)
+        interps.append(dense)
+        if hit is not None:
+            ts.append(hit[0])
+            break
+        ts.append(t1)
+        if not (math.isfinite(x1) and abs(x1) <= limit):
+            message = f"diverged at t={t1:.6g} s (|x| > {limit:g} m)"
+            break
+        x0, v0, a0 = x1, v1, a1
+    sol = OdeSolution(np.array(ts), interps) if interps else None
+    t_stop = ts[-1]
+    n = max(int(math.ceil((t_stop - t0) / hmax - 1e-9)), 1)
+    grid = np.linspace(t0, t_stop, n + 1)
+    Y = sol(grid).T if sol is not None else np.array([y0])
+    if sol is None:
+        grid = np.array([t0])
+    return grid, Y, sol, hit, message
+
+
+def run_continuous(scenario, controller, contact, plant) -> tuple[list[Segment], list[Event], bool, str]:
+    """Simulate continuous-time control; returns segments, events, success and message."""
+    sim = scenario.sim
+    t, t_end = 0.0, sim.duration
+    x, v = scenario.initial.position, scenario.initial.velocity
+    controller.reset()
+    gs = GuardSet.build(contact.guards(), controller.guards())
+    signs = gs.initial_signs(x, v)
+    segments: list[Segment] = []
+    events: list[Event] = []
+    success, message = True, "completed"
+    stuck = 0
+    while True:
+        csigns, ksigns = gs.split(signs)
+        law = controller.law(ksigns)
+        ke, be = contact.piece(csigns)
+        in_contact = signs[0] > 0
+        if law.linear:
+            A = continuous_matrix(plant.mass, plant.friction, law, ke, be, t)
+            z0 = np.zeros(A.shape[0])
+            z0[0], z0[1], z0[2] = x, v, 1.0
+            h = _grid_step(spectral_radius2(A), sim.output_step)
+            grid, Z, hit, fail = _linear(A, z0, t, t_end, h, gs.guards, signs, sim.divergence_limit)
+            seg = Segment(t=grid, z=Z, ke=ke, be=be, contact=in_contact, A=A, law=law)
+        else:
+            rho = math.sqrt(abs(law.kx + (law.kF - 1) * ke) / plant.mass) + abs(
+                law.kv + (law.kF - 1) * be - plant.friction - law.bv0 - law.bv1 * (x - law.xc)) / plant.mass
+            h = _grid_step(rho, sim.output_step)
+            grid, Z, sol, hit, fail = _nonlinear(law, plant.mass, plant.friction, ke, be, (x, v), t, t_end, h,
+                                                 gs.guards, signs, sim.rtol, sim.atol, sim.divergence_limit)
+            seg = Segment(t=grid, z=Z[:, :2], ke=ke, be=be, contact=in_contact, sol=sol, law=law)
+        segments.append(seg)
+        if fail:
+            return segments, events, False, fail
+        if hit is None:
+            break
+        te, gi = hit
+        g = gs.guards[gi]
+        xe, ve = float(Z[-1, 0]), float(Z[-1, 1])
+        residual = g.value(xe, ve)
+        xe, ve = snap(g, xe, ve)
+        signs = list(signs)
+        signs[gi] = -signs[gi]
+        events.append(event_record(g, signs[gi], te, xe, ve, residual))
+        if len(events) >= sim.max_events:
+            return segments, events, False, f"stopped after {len(events)} events at t={te:.6g} s (sim.max_events)"
+        stuck = stuck + 1 if te <= t else 0
+        if stuck > 3:
+            return segments, events, False, (f"chattering on guard '{g.name}' at t={te:.6g} s "
+                                             "(sliding motion along a switching surface is not supported)")
+        t, x, v = te, xe, ve
+        if t >= t_end:
+            break
+    return segments, events, success, message

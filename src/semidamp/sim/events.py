@@ -1,0 +1,96 @@
+"""Locating guard crossings on a dense solution, including grazes.
+
+Between two grid points a crossing is found either by a sign change of the guard g, or
+by a local extremum of g that reaches the other side: the grid is always finer than
+a quarter of the fastest time scale, so ġ changes sign at most once per interval, and
+a contact shorter than the grid step is still found through its extremum.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..control.base import Guard
+
+__all__ = ["find_first_crossing"]
+
+#: Absolute tolerance on event times [s].
+T_TOL = 1e-15
+
+
+def _root(f: Callable[[float], float], a: float, b: float) -> float:
+    fa, fb = f(a), f(b)
+    if fb == 0.0:
+        return b
+    if fa * fb > 0.0:  # pragma: no cover - guarded by callers
+        return b
+    return brentq(f, a, b, xtol=T_TOL, rtol=4 * np.finfo(float).eps, maxiter=200)
+
+
+def find_first_crossing(times: np.ndarray, X: np.ndarray, V: np.ndarray, Acc: np.ndarray,
+                        guards: Sequence[Guard], signs: Sequence[int],
+                        evaluate: Callable[[float], tuple[float, float, float]],
+                        ) -> tuple[float, int] | None:
+    """Earliest crossing of any guard out of its region, on a grid with a dense solution.
+
+    A guard with a dead band counts as crossed where ``sign·g = −band``.
+
+    Parameters
+    ----------
+    times : ndarray, shape (n,)
+        Grid times [s], increasing.
+    X, V, Acc : ndarray, shape (n,)
+        Position [m], velocity [m/s] and acceleration [m/s²] at the grid.
+    guards : sequence of Guard
+    signs : sequence of int
+        Current region sign of each guard (+1: g >= 0).
+    evaluate : callable
+        ``evaluate(t) -> (x, ẋ, ẍ)`` on the dense solution inside the grid span.
+
+    Returns
+    -------
+    (t_event, guard_index) or None
+    """
+    best: tuple[float, int] | None = None
+    for gi, (g, s) in enumerate(zip(guards, signs)):
+        band = g.band
+        h = s * (g.cx * X + g.cv * V + g.c0) + band
+        hd = s * (g.cx * V + g.cv * Acc)
+        cross = (h[1:] < 0.0) | ((h[1:] == 0.0) & (hd[1:] < 0.0))
+        dip = (hd[:-1] < 0.0) & (hd[1:] > 0.0) & ~cross
+        cand = np.flatnonzero(cross | dip)
+        if best is not None:
+            cand = cand[times[cand] < best[0]]
+        if cand.size == 0:
+            continue
+
+        def hval(t: float, g=g, s=s, band=band) -> float:
+            x, v, _ = evaluate(t)
+            return s * (g.cx * x + g.cv * v + g.c0) + band
+
+        def hder(t: float, g=g, s=s) -> float:
+            _, v, a = evaluate(t)
+            return s * (g.cx * v + g.cv * a)
+
+        for j in cand:
+            ta, tb = float(times[j]), float(times[j + 1])
+            if cross[j]:
+                if hval(ta) <= 0.0 and hder(ta) > 0.0:
+                    # starts on the boundary moving inwards: the crossing is the one
+                    # after the extremum, not the starting point
+                    tm = _root(hder, ta, tb) if hder(tb) < 0.0 else ta
+                    te = _root(hval, tm, tb)
+                else:
+                    te = _root(hval, ta, tb)
+            else:
+                tm = _root(hder, ta, tb)  # the extremum of g inside the interval
+                if hval(tm) >= 0.0:
+                    continue  # a dip that stays inside the region
+                te = _root(hval, ta, tm)
+            if best is None or te < best[0]:
+                best = (te, gi)
+            break
+    return best
