@@ -103,7 +103,9 @@ def _nonlinear(law: Law, mass, friction, ke, be, y0, t0, t_end, hmax, guards, si
     a0 = rhs(t0, y0)[1]
     hit, message = None, None
     while solver.status == "running":
-        msg = solver.step()
+        # at rest both of DOP853's error estimates can underflow to 0 (0/0 in its norm)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            msg = solver.step()
         if solver.status == "failed":
             message = f"integrator failed at t={solver.t:.6g} s: {msg}"
             break

@@ -1,0 +1,1 @@
+"""Figures, claim records and the reproduction report."""

@@ -1,0 +1,121 @@
+"""Matplotlib figures of runs (Agg backend; nothing is shown on screen)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+__all__ = ["plot_run", "plot_paper_figure", "plot_comparison", "plot_sweep"]
+
+
+def _contact_window(result) -> tuple[float, float] | None:
+    ev = [e.t for e in result.events if e.kind == "contact"]
+    if not ev:
+        return None
+    t0 = ev[0]
+    return t0 - 0.002, min(t0 + 0.02, float(result.t[-1]))
+
+
+def plot_run(result, path, *, title: str = "") -> None:
+    """Position, force, command and virtual damping of one run, full span and zoom."""
+    win = _contact_window(result)
+    cols = 2 if win else 1
+    fig, axes = plt.subplots(4, cols, figsize=(6.5 * cols, 9), sharex="col", squeeze=False)
+    for c in range(cols):
+        sel = slice(None)
+        if c == 1:
+            sel = (result.t >= win[0]) & (result.t <= win[1])
+        t = result.t[sel]
+        axes[0, c].plot(t, result.x[sel] * 1e3, lw=1)
+        axes[0, c].set_ylabel("x [mm]")
+        axes[1, c].plot(t, result.force[sel], lw=1, label="F_e")
+        axes[1, c].axhline(result.force_desired, color="k", ls=":", lw=0.8, label="F_d")
+        axes[1, c].set_ylabel("F_e [N]")
+        axes[2, c].plot(t, result.command[sel], lw=1, color="tab:red")
+        axes[2, c].set_ylabel("F_c [N]")
+        axes[3, c].plot(t, result.damping[sel], lw=1, color="tab:green")
+        axes[3, c].set_ylabel("b_v [N·s/m]")
+        axes[3, c].set_xlabel("t [s]")
+        for a in axes[:, c]:
+            a.grid(alpha=0.3)
+    axes[1, 0].legend(loc="best", fontsize=8)
+    if win:
+        axes[0, 1].set_title("zoom at first contact", fontsize=9)
+    fig.suptitle(f"{title}{'' if result.success else '  (FAILED: ' + result.message + ')'}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_paper_figure(result, path, *, title: str, damping: bool = False) -> None:
+    """Like the paper's figs. 4, 5 and 8: position and force vs time (b_v for fig. 8)."""
+    rows = 3 if damping else 2
+    win = _contact_window(result)
+    fig, axes = plt.subplots(rows, 2, figsize=(11, 2.9 * rows), squeeze=False)
+    for c in range(2):
+        sel = slice(None) if c == 0 or win is None else (result.t >= win[0]) & (result.t <= win[1])
+        t = result.t[sel]
+        axes[0, c].plot(t, result.x[sel], lw=1.1)
+        axes[0, c].set_ylabel("x [m]")
+        axes[1, c].plot(t, result.force[sel], lw=1.1, color="tab:orange")
+        axes[1, c].axhline(result.force_desired, color="k", ls=":", lw=0.8)
+        axes[1, c].set_ylabel("F_e [N]")
+        if damping:
+            axes[2, c].plot(t, result.damping[sel], lw=1.1, color="tab:green")
+            axes[2, c].set_ylabel("b_v [N·s/m]")
+        axes[-1, c].set_xlabel("t [s]")
+        for a in axes[:, c]:
+            a.grid(alpha=0.3)
+    axes[0, 0].set_title("whole run", fontsize=9)
+    axes[0, 1].set_title("zoom at first contact", fontsize=9)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_comparison(results: dict, path, *, title: str) -> None:
+    """Force and position of several runs, zoomed at first contact."""
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for label, r in results.items():
+        win = _contact_window(r)
+        sel = slice(None) if win is None else (r.t >= win[0]) & (r.t <= win[1])
+        axes[0].plot(r.t[sel], r.x[sel] * 1e3, lw=1, label=label)
+        axes[1].plot(r.t[sel], r.force[sel], lw=1, label=label)
+    axes[0].set_ylabel("x [mm]")
+    axes[1].set_ylabel("F_e [N]")
+    axes[1].set_xlabel("t [s]")
+    for a in axes:
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_sweep(xs: Sequence[float], series: dict[str, Sequence[float | None]], path, *,
+               xlabel: str, title: str, logx: bool = False, target: dict[str, float] | None = None) -> None:
+    """One panel per metric, metric vs the swept value (None plotted as a gap)."""
+    n = len(series)
+    fig, axes = plt.subplots(n, 1, figsize=(7, 2.4 * n), sharex=True, squeeze=False)
+    for a, (name, ys) in zip(axes[:, 0], series.items()):
+        y = np.array([np.nan if v is None else v for v in ys], dtype=float)
+        a.plot(xs, y, "o-", lw=1, ms=4)
+        if target and name in target:
+            a.axhline(target[name], color="tab:red", ls="--", lw=0.8, label="paper")
+            a.legend(fontsize=8)
+        a.set_ylabel(name, fontsize=8)
+        a.grid(alpha=0.3)
+        if logx:
+            a.set_xscale("symlog", linthresh=min([x for x in xs if x > 0], default=1.0))
+    axes[-1, 0].set_xlabel(xlabel)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

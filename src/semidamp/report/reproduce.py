@@ -1,0 +1,301 @@
+"""``semidamp reproduce``: rerun the paper's simulations and write an honest report.
+
+Writes ``report.md``, its PNG figures and ``metrics.json`` into a directory. Every
+verdict is computed from the claim records (:mod:`semidamp.report.claims`). Where a
+claim fails in the faithful simulation, one sweep per candidate explanation (control
+period, environment damping b_e, unilateral contact) shows the setting that comes
+closest to the claim. The scenarios themselves are never tuned toward the paper.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from .. import __version__
+from ..analysis import contact_metrics
+from ..scenarios import load_scenario
+from ..sim import simulate
+from .claims import Claim, load_claims, verdict
+from .figures import plot_comparison, plot_paper_figure, plot_sweep
+
+__all__ = ["reproduce", "CANDIDATES", "LAMBDA_SWEEP", "PAPER_FIGURES"]
+
+#: Base scenarios and the paper figure each one reproduces.
+PAPER_FIGURES = {"paper-fig4": ("Fig. 4", False), "paper-fig5": ("Fig. 5", False),
+                 "paper-fig8": ("Fig. 8", True)}
+
+#: Candidate explanations of a disagreement: (key, label, values).
+CANDIDATES = (
+    ("controller.period", "control period T [s] (0 = continuous)",
+     (0.0, 1e-4, 2e-4, 3e-4, 5e-4, 7e-4, 8e-4, 9e-4, 1e-3)),
+    ("environment.damping", "environment damping b_e [N·s/m]", (0.0, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0)),
+    ("environment.unilateral", "unilateral contact (surface cannot pull)", (False, True)),
+)
+
+#: λ values [N·s/m²] of the fig. 8 sweep.
+LAMBDA_SWEEP = (0.0, 1e4, 3e4, 1e5, 3e5, 8.99e5, 2e6, 5e6)
+
+SWEEP_METRICS = ("peak_force_N", "post_impact_peak_N", "max_penetration_m", "settling_time_s",
+                 "contact_losses", "energy_J", "rms_force_error_N")
+
+
+class _Runner:
+    """Runs scenarios once each (cached by name and overrides), with a progress bar."""
+
+    def __init__(self, progress: bool) -> None:
+        self.cache: dict[tuple, dict[str, Any]] = {}
+        self.results: dict[tuple, Any] = {}
+        self.bar = tqdm(total=0, desc="reproduce", unit="run", disable=not progress, leave=False)
+
+    def plan(self, n: int) -> None:
+        self.bar.total += n
+        self.bar.refresh()
+
+    def metrics(self, name: str, overrides: tuple = ()) -> dict[str, Any]:
+        key = (name, overrides)
+        if key not in self.cache:
+            self.bar.set_postfix_str(f"{name} {' '.join(f'{k}={v}' for k, v in overrides)}"[:60])
+            res = simulate(load_scenario(name, dict(overrides)))
+            m = contact_metrics(res)
+            m["success"], m["message"] = res.success, res.message
+            self.cache[key] = m
+            if not overrides:
+                self.results[key] = res
+            self.bar.update(1)
+        return self.cache[key]
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def _fmt(v: Any, digits: int = 5) -> str:
+    if v is None:
+        return "—"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            return "—"
+        return f"{v:.{digits}g}"
+    return str(v)
+
+
+def _claim_sweeps(claim: Claim, runner: _Runner) -> list[dict[str, Any]]:
+    rows = []
+    for key, label, values in CANDIDATES:
+        pts = []
+        for val in values:
+            ov = ((key, val),)
+            metrics = {s: runner.metrics(s, ov) for s in claim.scenarios()}
+            v = verdict(claim, metrics)
+            pts.append({"value": val, "measured": v["measured"], "target": v["target"],
+                        "holds": v["verdict"] == "holds",
+                        "distance": claim.distance(v["measured"], v["target"])})
+        best = min(pts, key=lambda p: p["distance"])
+        rows.append({"candidate": key, "label": label, "points": pts, "closest": best})
+    return rows
+
+
+def reproduce(out: Path | str, *, progress: bool = True) -> dict[str, Any]:
+    """Run the reproduction and write ``report.md``, figures and ``metrics.json``.
+
+    Parameters
+    ----------
+    out : path
+        Output directory (created if missing).
+    progress : bool
+        Show a progress bar on stderr.
+
+    Returns
+    -------
+    dict
+        The content of ``metrics.json``.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    claims = load_claims()
+    runner = _Runner(progress)
+    try:
+        runner.plan(len(PAPER_FIGURES))
+        base = {name: runner.metrics(name) for name in PAPER_FIGURES}
+        verdicts = [verdict(c, base) for c in claims]
+        failing = [c for c, v in zip(claims, verdicts) if v["verdict"] == "fails"]
+        per_scenario_runs = {s for c in failing for s in c.scenarios()}
+        runner.plan(len(per_scenario_runs) * sum(len(v) for _, _, v in CANDIDATES) + len(LAMBDA_SWEEP))
+        sweeps = {c.id: _claim_sweeps(c, runner) for c in failing}
+        lam = [runner.metrics("paper-fig8", (("controller.lam", v),)) for v in LAMBDA_SWEEP]
+    finally:
+        runner.close()
+
+    # ---- figures ----
+    figs: dict[str, str] = {}
+    results = {name: runner.results[(name, ())] for name in PAPER_FIGURES}
+    for name, (fig, damping) in PAPER_FIGURES.items():
+        fn = f"{name}.png"
+        sc = results[name].scenario
+        plot_paper_figure(results[name], out / fn, damping=damping,
+                          title=f"{fig} analogue ({name}): b_f = {sc.controller.bf:g}, λ = {sc.controller.lam:g}")
+        figs[name] = fn
+    plot_comparison({n: results[n] for n in PAPER_FIGURES}, out / "comparison.png",
+                    title="Figs. 4, 5, 8 analogues at first contact")
+    plot_sweep(LAMBDA_SWEEP, {m: [r[m] for r in lam] for m in SWEEP_METRICS}, out / "lambda_sweep.png",
+               xlabel="λ [N·s/m²]", title="paper-fig8: λ sweep (b_f = 1)", logx=True)
+    for key, label, values in CANDIDATES[:2]:
+        series = {}
+        for c in failing:
+            for row in sweeps[c.id]:
+                if row["candidate"] == key:
+                    series[f"{c.id}: {c.metric}"] = [p["measured"] for p in row["points"]]
+        if series:
+            fn = f"sweep_{key.split('.')[-1]}.png"
+            plot_sweep(list(values), series, out / fn, xlabel=label,
+                       title=f"failing claims vs {label}",
+                       target={f"{c.id}: {c.metric}": v["target"] for c, v in zip(claims, verdicts)
+                               if c in failing and v["target"] is not None})
+            figs[f"sweep:{key}"] = fn
+
+    summary = {
+        "semidamp_version": __version__,
+        "generated": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "scenarios": base,
+        "claims": verdicts,
+        "disagreements": sweeps,
+        "lambda_sweep": [{"lam": v, **{k: r[k] for k in SWEEP_METRICS}, "success": r["success"]}
+                         for v, r in zip(LAMBDA_SWEEP, lam)],
+    }
+    (out / "metrics.json").write_text(json.dumps(_clean(summary), indent=2))
+    (out / "report.md").write_text(_markdown(summary, figs, results))
+    return summary
+
+
+def _clean(v: Any) -> Any:
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, dict):
+        return {k: _clean(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_clean(x) for x in v]
+    return v
+
+
+def _markdown(summary: dict[str, Any], figs: dict[str, str], results: dict[str, Any]) -> str:
+    L: list[str] = []
+    w = L.append
+    w("# semidamp reproduction report")
+    w("")
+    w(f"Wang et al., *Virtual semi-active damping learning control for robot manipulators "
+      f"interacting with unknown environment*, J. Vibration and Control (2020), section 5.1. "
+      f"Generated by semidamp {summary['semidamp_version']} on {summary['generated']}.")
+    w("")
+    w("The simulations are faithful to the paper's equations: plant (1), bilateral "
+      "Kelvin–Voigt contact (2) exactly as written, hybrid controller (3) switching on x, "
+      "semi-active damping (9) with x_fd = F_d/k_e. Continuous-time control, as in the "
+      "paper. Linear modes are solved exactly (matrix exponentials); the semi-active "
+      "mode is integrated with DOP853 (rtol 1e-11); contact and release are located "
+      "events; every metric is refined on the dense solution. Parameters: M = 1 kg, "
+      "k_e = 1e4 N/m, b_e = 20 N·s/m, x0 = −1 m, x_d = t² − 1, F_d = 10 N, k_p1 = 5000, "
+      "k_d = 100, k_p2 = 100. For fig. 8, λ was fixed in advance by the rule "
+      "b_f + λ·x_fd = 900 (fig. 5's damping at first touch): λ = 8.99e5.")
+    w("")
+    w("## Metrics")
+    w("")
+    keys = ("first_contact_s", "impact_velocity_mps", "peak_force_N", "post_impact_peak_N",
+            "max_penetration_m", "settling_time_s", "settled_at_s", "contact_losses", "airborne_s",
+            "final_force_N", "rms_force_error_N", "energy_J")
+    names = list(summary["scenarios"])
+    w("| metric | " + " | ".join(names) + " |")
+    w("|---|" + "---|" * len(names))
+    for k in keys:
+        w(f"| `{k}` | " + " | ".join(_fmt(summary["scenarios"][n][k]) for n in names) + " |")
+    w("")
+    for name in names:
+        fig = PAPER_FIGURES[name][0]
+        w(f"### {fig} analogue: `{name}`")
+        w("")
+        w(f"![{name}]({figs[name]})")
+        w("")
+    w("![comparison](comparison.png)")
+    w("")
+    w("## Claims")
+    w("")
+    w("Each verdict is computed from a claim record (`semidamp/report/claims.toml`): the "
+      "paper's words, a metric, a comparator and a tolerance.")
+    w("")
+    w("| claim | paper says | metric | target | measured | verdict |")
+    w("|---|---|---|---|---|---|")
+    for v in summary["claims"]:
+        cmp = {"approx": "≈", "eq": "=", "le": "≤", "ge": "≥", "lt": "<", "gt": ">"}[v["comparator"]]
+        tol = f" ± {_fmt(v['tolerance'])}" if v["comparator"] in ("approx", "eq") and v["tolerance"] else ""
+        w(f"| {v['id']} | {v['text']} | `{v['scenario']}`: `{v['metric']}` | {cmp} {_fmt(v['target'])}{tol} "
+          f"| {_fmt(v['measured'])} | **{v['verdict']}** |")
+    w("")
+    n_fail = sum(v["verdict"] == "fails" for v in summary["claims"])
+    w(f"{len(summary['claims']) - n_fail} of {len(summary['claims'])} claims hold in the faithful simulation.")
+    w("")
+    if summary["disagreements"]:
+        w("## Where the paper and the simulation disagree")
+        w("")
+        w("For each failing claim, each candidate explanation is swept on its own (all other "
+          "parameters as in the paper). The table shows the setting whose result comes "
+          "closest to the claim, and whether the claim would then hold. This explains; it "
+          "does not tune: the scenarios above are unchanged.")
+        w("")
+        w("| claim | candidate | values swept | closest setting | measured there | claim holds there |")
+        w("|---|---|---|---|---|---|")
+        for cid, rows in summary["disagreements"].items():
+            for row in rows:
+                vals = ", ".join(_fmt(p["value"]) for p in row["points"])
+                best = row["closest"]
+                w(f"| {cid} | {row['label']} | {vals} | {_fmt(best['value'])} | {_fmt(best['measured'])} "
+                  f"| {'yes' if best['holds'] else 'no'} |")
+        w("")
+        w("Every point of every sweep:")
+        w("")
+        for cid, rows in summary["disagreements"].items():
+            w(f"- **{cid}**: " + "; ".join(
+                f"{row['candidate']}: " + ", ".join(f"{_fmt(p['value'])}→{_fmt(p['measured'])}" for p in row["points"])
+                for row in rows))
+        w("")
+        for key in ("sweep:controller.period", "sweep:environment.damping"):
+            if key in figs:
+                w(f"![{key}]({figs[key]})")
+                w("")
+        sc = results["paper-fig4"].scenario
+        c, e = sc.controller, sc.environment
+        damp = (1 + c.kp2) * e.damping + c.bf + sc.plant.friction
+        stiff = (1 + c.kp2) * e.stiffness
+        zeta = damp / (2 * math.sqrt(stiff * sc.plant.mass))
+        w(f"Reading the numbers: with eqs. (2) and (3) as printed, the contact closed loop of "
+          f"`paper-fig4` is M ẍ = (1 + k_p2)(F_d − k_e x − b_e ẋ) − b_f ẋ: stiffness "
+          f"(1 + k_p2)·k_e = {stiff:.4g} N/m and damping (1 + k_p2)·b_e + b_f = {damp:.4g} N·s/m, "
+          f"a damping ratio of {zeta:.3f}. The force feedback on the b_e·ẋ part of F_e acts as "
+          f"damping that the paper's discussion leaves out; the continuous loop run here lost "
+          f"contact {summary['scenarios']['paper-fig4']['contact_losses']} time(s).")
+        w("")
+    w("## λ sweep (paper-fig8, b_f = 1)")
+    w("")
+    w("| λ [N·s/m²] | " + " | ".join(f"`{m}`" for m in SWEEP_METRICS) + " |")
+    w("|---|" + "---|" * len(SWEEP_METRICS))
+    for row in summary["lambda_sweep"]:
+        w(f"| {_fmt(row['lam'])} | " + " | ".join(_fmt(row[m]) for m in SWEEP_METRICS) + " |")
+    w("")
+    w("![lambda sweep](lambda_sweep.png)")
+    w("")
+    w("## Notes")
+    w("")
+    w("- Eq. (7) prints |x − x_d|; eq. (9) and the text use x_fd = F_d/k_e. semidamp uses x_fd.")
+    w("- Eq. (2) is bilateral as written: for x > 0 the force k_e x + b_e ẋ can be negative "
+      "when the manipulator withdraws fast. `environment.unilateral = true` clamps it at 0.")
+    w("- The force jump b_e·v at first touch is physics of the Kelvin–Voigt model and is "
+      "included in `peak_force_N`; with v = 2 m/s it is 40 N for every controller, which is "
+      "why the three peaks coincide.")
+    w("")
+    return "\n".join(L) + "\n"
