@@ -1,0 +1,14 @@
+import os
+
+import matplotlib
+import pytest
+
+matplotlib.use("Agg")
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+@pytest.fixture(scope="session")
+def paper_runs():
+    """The three paper scenarios, simulated once per test session."""
+    import semidamp as sd
+    return {n: sd.simulate(sd.load_scenario(n)) for n in ("paper-fig4", "paper-fig5", "paper-fig8")}

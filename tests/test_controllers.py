@@ -1,0 +1,106 @@
+"""Conformance tests over every Controller implementation, against eqs. (3), (7), (9)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from semidamp.control import (CONTACT, FREE, Controller, ForceController, HybridController, Measurement,
+                              PositionController, SemiActiveForceController)
+from semidamp.trajectory import PolynomialTrajectory
+
+TRAJ = PolynomialTrajectory((-1.0, 0.0, 1.0))  # x_d = t² − 1
+FD, KP2, BF, KE = 10.0, 100.0, 1.0, 1e4
+XFD = FD / KE
+
+
+def eq3_free(t, m, M=1.0, kp1=5000.0, kd=100.0):
+    xd, vd, ad = t * t - 1, 2 * t, 2.0
+    return M * ad + kp1 * (xd - m.x) + kd * (vd - m.xdot)             # eq. (3), x < 0
+
+
+def eq9_contact(m, lam=0.0, bvmax=math.inf, bf=BF):
+    bv = min(lam * abs(m.x - XFD), bvmax)                             # eq. (7) with x_fd
+    return FD + KP2 * (FD - m.force) - (bf + bv) * m.xdot, bv         # eq. (9)
+
+
+CASES = {
+    "position": (lambda: PositionController(1.0, 5000.0, 100.0, TRAJ), lambda t, m: (eq3_free(t, m), 0.0)),
+    "force": (lambda: ForceController(FD, KP2, BF), lambda t, m: eq9_contact(m)),
+    "semiactive-lam0": (lambda: SemiActiveForceController(FD, KP2, BF, 0.0, math.inf, KE),
+                        lambda t, m: eq9_contact(m)),
+    "semiactive": (lambda: SemiActiveForceController(FD, KP2, BF, 8.99e5, math.inf, KE),
+                   lambda t, m: eq9_contact(m, lam=8.99e5)),
+    "semiactive-saturated": (lambda: SemiActiveForceController(FD, KP2, BF, 8.99e5, 300.0, KE),
+                             lambda t, m: eq9_contact(m, lam=8.99e5, bvmax=300.0)),
+    "hybrid": (lambda: HybridController(PositionController(1.0, 5000.0, 100.0, TRAJ),
+                                        SemiActiveForceController(FD, KP2, BF, 8.99e5, 300.0, KE)),
+               lambda t, m: (eq3_free(t, m), 0.0) if m.x < 0 else eq9_contact(m, lam=8.99e5, bvmax=300.0)),
+}
+
+
+def measurements(seed, contact_only=False):
+    rng = np.random.default_rng(seed)
+    for _ in range(300):
+        x = rng.uniform(0.0 if contact_only else -0.01, 0.005)
+        if rng.random() < 0.1:
+            x = float(rng.choice([0.0, XFD, XFD + 300.0 / 8.99e5, XFD - 300.0 / 8.99e5]))
+        yield float(rng.uniform(0, 2)), Measurement(x, float(rng.normal(0, 1)), float(rng.uniform(-5, 60)))
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_step_matches_the_paper_equations(name):
+    make, ref = CASES[name]
+    ctrl = make()
+    assert isinstance(ctrl, Controller)
+    contact_only = name not in ("position", "hybrid")
+    for t, m in measurements(1, contact_only):
+        cmd = ctrl.step(t, m)
+        want, bv = ref(t, m)
+        assert cmd.force == pytest.approx(want, rel=1e-12, abs=1e-9)
+        assert cmd.damping == pytest.approx(bv, rel=1e-12, abs=1e-9)
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_law_per_region_agrees_with_step(name):
+    """The simulator reads guards()/law(); a robot calls step(): they must agree."""
+    make, _ = CASES[name]
+    ctrl = make()
+    for t, m in measurements(2, name not in ("position", "hybrid")):
+        signs = tuple(1 if g.value(m.x, m.xdot) >= 0 else -1 for g in ctrl.guards())
+        law = ctrl.law(signs)
+        assert law.evaluate(t, m.x, m.xdot, m.force) == pytest.approx(ctrl.step(t, m).force, rel=1e-13, abs=1e-9)
+        assert law.mode in (FREE, CONTACT)
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_reset_restores_initial_behaviour(name):
+    make, _ = CASES[name]
+    ctrl = make()
+    m = Measurement(0.0007, 0.3, 12.0)
+    before = ctrl.step(0.5, m)
+    if hasattr(ctrl, "set_stiffness"):
+        ctrl.set_stiffness(2e4)
+    ctrl.reset()
+    assert ctrl.step(0.5, m) == before
+
+
+def test_hybrid_switches_on_x_with_boundary_in_contact():
+    ctrl = CASES["hybrid"][0]()
+    assert ctrl.step(1.0, Measurement(-1e-12, 2.0, 0.0)).mode == FREE
+    assert ctrl.step(1.0, Measurement(0.0, 2.0, 0.0)).mode == CONTACT     # eq. (3): x >= 0
+
+
+def test_semiactive_damping_largest_at_first_touch_and_zero_at_x_fd():
+    c = SemiActiveForceController(FD, KP2, BF, 8.99e5, math.inf, KE)
+    assert c.step(0, Measurement(0.0, 1.0, 0.0)).damping == pytest.approx(8.99e5 * XFD)
+    assert c.step(0, Measurement(XFD, 1.0, 10.0)).damping == 0.0
+
+
+def test_set_stiffness_moves_x_fd_and_rejects_bad_values():
+    c = SemiActiveForceController(FD, KP2, BF, 1e5, math.inf, KE)
+    c.set_stiffness(2e4)
+    assert c.x_fd == pytest.approx(FD / 2e4)
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="stiffness"):
+            c.set_stiffness(bad)

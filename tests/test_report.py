@@ -1,0 +1,58 @@
+import json
+
+import pytest
+
+from semidamp.report.claims import Claim, load_claims, verdict
+from semidamp.report.reproduce import reproduce
+
+
+def test_claim_records_load_and_cover_the_paper_claims():
+    claims = {c.id: c for c in load_claims()}
+    for cid in ("fig4-release", "fig4-recover", "fig5-no-bounce", "fig5-converges-1.2", "fig5-peak-40",
+                "fig8-peak-le-40", "fig8-converges-fast"):
+        assert cid in claims
+
+
+def test_verdicts_are_computed_from_metrics():
+    c = Claim(id="x", figure="F", text="t", scenario="a", metric="m", comparator="approx", value=1.0, tolerance=0.1)
+    assert verdict(c, {"a": {"m": 1.05}})["verdict"] == "holds"
+    assert verdict(c, {"a": {"m": 1.2}})["verdict"] == "fails"
+    assert verdict(c, {"a": {"m": None}})["verdict"] == "fails"
+    r = Claim(id="y", figure="F", text="t", scenario="a", metric="m", comparator="lt",
+              reference={"scenario": "b", "metric": "m", "factor": 2.0})
+    assert verdict(r, {"a": {"m": 3.0}, "b": {"m": 2.0}})["verdict"] == "holds"
+    assert verdict(r, {"a": {"m": 5.0}, "b": {"m": 2.0}})["verdict"] == "fails"
+    with pytest.raises(ValueError, match="comparator"):
+        Claim(id="z", figure="F", text="t", scenario="a", metric="m", comparator="about", value=1.0)
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    return out, reproduce(out, progress=False)
+
+
+def test_reproduce_writes_report_figures_and_metrics(report):
+    out, summary = report
+    text = (out / "report.md").read_text()
+    for fig in ("paper-fig4.png", "paper-fig5.png", "paper-fig8.png", "lambda_sweep.png"):
+        assert (out / fig).stat().st_size > 10_000
+        assert fig in text
+    data = json.loads((out / "metrics.json").read_text())
+    assert set(data["scenarios"]) == {"paper-fig4", "paper-fig5", "paper-fig8"}
+    assert len(data["claims"]) == len(load_claims())
+    # every failing claim gets one sweep per candidate explanation
+    failing = [c["id"] for c in data["claims"] if c["verdict"] == "fails"]
+    assert set(data["disagreements"]) == set(failing)
+    for rows in data["disagreements"].values():
+        assert [r["candidate"] for r in rows] == ["controller.period", "environment.damping",
+                                                  "environment.unilateral"]
+
+
+def test_report_verdicts_match_the_faithful_simulation(report):
+    _, summary = report
+    v = {c["id"]: c for c in summary["claims"]}
+    # these follow from b_e·v = 40 N at touch and (1 + k_p2)·b_e of loop damping
+    assert v["fig5-peak-40"]["verdict"] == "holds"
+    assert v["fig4-release"]["verdict"] == "fails" and v["fig4-release"]["measured"] is None
+    assert v["fig5-converges-1.2"]["measured"] < 1.01
