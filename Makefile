@@ -19,7 +19,7 @@ test: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/bench_simulate.py
+	$(BIN)/python -m benchmarks.bench_simulate
 
 clean:
 	rm -rf $(VENV) out build src/*.egg-info

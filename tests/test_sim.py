@@ -42,24 +42,25 @@ def test_force_at_first_touch_is_be_times_v(paper_runs):
 
 
 def test_linear_contact_mode_matches_closed_form(paper_runs):
-    """fig. 5 in contact: M ẍ + c ẋ + K x = (1+k_p2) F_d, x(1) = 0, ẋ(1) = 2."""
+    """fig. 5 in contact: M ẍ + c ẋ + K x = (1+k_p2) F_d from the located touch (x = 0)."""
     r = paper_runs["paper-fig5"]
     M, ke, be, kp2, bf, fd = 1.0, 1e4, 20.0, 100.0, 900.0, 10.0
     c, K = (1 + kp2) * be + bf, (1 + kp2) * ke
     r1, r2 = np.roots([M, c, K])
     xfd = fd / ke
-    # x = x_fd + A e^{r1 τ} + B e^{r2 τ}
-    A, B = np.linalg.solve([[1, 1], [r1, r2]], [-xfd, 2.0])
+    touch = r.contact_events[0]
+    # x = x_fd + A e^{r1 τ} + B e^{r2 τ}, τ = t − t_touch
+    A, B = np.linalg.solve([[1, 1], [r1, r2]], [-xfd, touch.xdot])
     seg = next(s for s in r.segments if s.contact)
     tau = np.linspace(0, 0.05, 400)
-    got = seg.sample(1.0 + tau)
+    got = seg.sample(touch.t + tau)
     want_x = xfd + A * np.exp(r1 * tau) + B * np.exp(r2 * tau)
     want_v = A * r1 * np.exp(r1 * tau) + B * r2 * np.exp(r2 * tau)
     np.testing.assert_allclose(got["x"], want_x, rtol=1e-10, atol=1e-15)
     np.testing.assert_allclose(got["xdot"], want_v, rtol=1e-9, atol=1e-12)
     # and the grid values in the result arrays are the same solution
-    sel = (r.t > 1.0) & (r.t < 1.05)
-    tt = r.t[sel] - 1.0
+    sel = (r.t > touch.t) & (r.t < 1.05)
+    tt = r.t[sel] - touch.t
     np.testing.assert_allclose(r.x[sel], xfd + A * np.exp(r1 * tt) + B * np.exp(r2 * tt), rtol=1e-10, atol=1e-15)
 
 

@@ -264,7 +264,7 @@ class SimParams:
     """
 
     duration: float = 1.5
-    output_step: float = 1.0e-4
+    output_step: float = 1.0e-3
     rtol: float = 1.0e-11
     atol: float = 1.0e-14
     max_events: int = 20000

@@ -173,7 +173,16 @@ class Controller(Protocol):
 
 
 class PiecewiseController:
-    """Mixin: derive :meth:`step` from :meth:`guards` and :meth:`law`."""
+    """Mixin: derive :meth:`step` from :meth:`guards` and :meth:`law`.
+
+    ``step`` caches the laws per region until ``guards()`` returns a different object
+    (as it does when a controller's parameters change), so one step costs a few
+    microseconds in plain Python.
+    """
+
+    _step_guards: tuple[Guard, ...] | None = None
+    _step_coef: tuple[tuple[float, float, float], ...] = ()
+    _step_laws: dict[tuple[int, ...], tuple]
 
     def reset(self) -> None:
         """Stateless by default."""
@@ -191,6 +200,28 @@ class PiecewiseController:
     def step(self, t: float, measurement: Measurement) -> Command:
         """Evaluate the law of the measured region (see :class:`Law`)."""
         x, xdot, force = measurement[0], measurement[1], measurement[2]
-        law = self.law(self.signs(x, xdot))
-        bv = law.bv0 + law.bv1 * (x - law.xc)
-        return Command(law.offset_at(t) + law.kx * x + law.kv * xdot + law.kF * force - bv * xdot, law.mode, bv)
+        guards = self.guards()
+        if guards is not self._step_guards:
+            self._step_guards = guards
+            self._step_coef = tuple((g.cx, g.cv, g.c0) for g in guards)
+            self._step_laws = {}
+        coef = self._step_coef
+        if len(coef) == 1:
+            cx, cv, c0 = coef[0]
+            signs = _PLUS if cx * x + cv * xdot + c0 >= 0.0 else _MINUS
+        else:
+            signs = tuple([1 if cx * x + cv * xdot + c0 >= 0.0 else -1 for cx, cv, c0 in coef])
+        k = self._step_laws.get(signs)
+        if k is None:
+            law = self.law(signs)
+            k = self._step_laws[signs] = (law.offset[::-1], law.kx, law.kv, law.kF, law.bv0, law.bv1,
+                                          law.xc, law.mode)
+        rev, kx, kv, kF, bv0, bv1, xc, mode = k
+        bv = bv0 + bv1 * (x - xc)
+        acc = 0.0
+        for c in rev:
+            acc = acc * t + c
+        return Command(acc + kx * x + kv * xdot + kF * force - bv * xdot, mode, bv)
+
+
+_PLUS, _MINUS = (1,), (-1,)

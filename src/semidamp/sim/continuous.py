@@ -23,7 +23,9 @@ from .result import Event, Segment
 
 __all__ = ["run_continuous"]
 
-CHUNK = 2048
+CHUNK = 4096
+#: Steps between re-anchored states of a linear orbit (a power of two).
+ANCHOR = 64
 #: DOP853 steps may span this many output-grid steps; error control keeps them far
 #: shorter than any motion that could cross a guard and come back within one step.
 MAX_STEP_FACTOR = 20.0
@@ -33,16 +35,38 @@ def _grid_step(rho: float, output_step: float) -> float:
     return min(output_step, 0.25 / rho) if rho > 0 else output_step
 
 
+def _orbit(P: np.ndarray, PK: np.ndarray, z: np.ndarray, n: int) -> np.ndarray:
+    """States after 0..n steps of Φ: anchors every K steps by Φᴷ, Φʲ from each anchor.
+
+    Powering Φ n times multiplies its rounding error by n; re-anchoring keeps the
+    error near (n/K + K)·ε instead of n·ε.
+    """
+    K = len(P)
+    n_anchor = n // K + 1
+    anchors = power_orbit(PK, z, n_anchor - 1)
+    Z = np.tensordot(anchors, P, axes=([1], [2])).reshape(-1, len(z))
+    return Z[: n + 1]
+
+
 def _linear(A, z0, t0, t_end, h, guards, signs, limit):
     """Exact solution of ż = A z from t0 until t_end or the first guard crossing."""
     phi = expm(A * h)
+    P = np.empty((ANCHOR, len(z0), len(z0)))
+    P[0] = np.eye(len(z0))
+    filled, power = 1, phi
+    while filled < ANCHOR:
+        P[filled: 2 * filled] = P[:filled] @ power
+        filled *= 2
+        power = power @ power
+    PK = expm(A * (ANCHOR * h))
     ts, zs = [np.array([t0])], [z0[None, :]]
     tc, z = t0, z0
     while True:
         remaining = t_end - tc
         nfull = int(math.floor(remaining / h * (1 + 1e-12)))
         n = min(nfull, CHUNK)
-        Zc = power_orbit(phi, z, n) if n > 0 else z[None, :]
+        with np.errstate(over="ignore", invalid="ignore"):
+            Zc = _orbit(P, PK, z, n) if n > 0 else z[None, :]
         tcs = tc + h * np.arange(n + 1)
         last = n == nfull and t_end - tcs[-1] > 1e-14 * max(1.0, abs(t_end))
         if last:

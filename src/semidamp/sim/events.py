@@ -8,6 +8,7 @@ a contact shorter than the grid step is still found through its extremum.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -19,6 +20,34 @@ __all__ = ["find_first_crossing"]
 
 #: Absolute tolerance on event times [s].
 T_TOL = 1e-15
+
+
+def _newton(fd: Callable[[float], tuple[float, float]], a: float, b: float) -> float:
+    """Root of f in [a, b] with f(a) >= 0 > f(b) (or f(b) == 0): Newton on (f, f'),
+    safeguarded by bisection. Converges in a few evaluations where Brent needs tens."""
+    fa, _ = fd(a)
+    fb, dfb = fd(b)
+    if fb == 0.0:
+        return b
+    if fa <= 0.0:
+        return a
+    t = b - fb * (b - a) / (fb - fa)  # secant start
+    for _ in range(100):
+        f, df = fd(t)
+        if f == 0.0:
+            return t
+        if f > 0.0:
+            a = t
+        else:
+            b = t
+        step = f / df if df != 0.0 else math.inf
+        t_new = t - step
+        if not (a < t_new < b):
+            t_new = 0.5 * (a + b)
+        if abs(t_new - t) <= T_TOL + 2 * np.finfo(float).eps * abs(t):
+            return t_new
+        t = t_new
+    return t
 
 
 def _root(f: Callable[[float], float], a: float, b: float) -> float:
@@ -61,6 +90,11 @@ def find_first_crossing(times: np.ndarray, X: np.ndarray, V: np.ndarray, Acc: np
         hd = s * (g.cx * V + g.cv * Acc)
         cross = (h[1:] < 0.0) | ((h[1:] == 0.0) & (hd[1:] < 0.0))
         dip = (hd[:-1] < 0.0) & (hd[1:] > 0.0) & ~cross
+        # a dip cannot reach the boundary when the derivative bound says so (ġ is
+        # monotone across an interval of the fine grid): skip those without a search
+        dt = np.diff(times)
+        reach = 2.0 * np.maximum(np.abs(hd[:-1]), np.abs(hd[1:])) * dt
+        dip &= np.minimum(h[:-1], h[1:]) <= reach
         cand = np.flatnonzero(cross | dip)
         if best is not None:
             cand = cand[times[cand] < best[0]]
@@ -75,6 +109,10 @@ def find_first_crossing(times: np.ndarray, X: np.ndarray, V: np.ndarray, Acc: np
             _, v, a = evaluate(t)
             return s * (g.cx * v + g.cv * a)
 
+        def hboth(t: float, g=g, s=s, band=band) -> tuple[float, float]:
+            x, v, a = evaluate(t)
+            return s * (g.cx * x + g.cv * v + g.c0) + band, s * (g.cx * v + g.cv * a)
+
         for j in cand:
             ta, tb = float(times[j]), float(times[j + 1])
             if cross[j]:
@@ -82,15 +120,15 @@ def find_first_crossing(times: np.ndarray, X: np.ndarray, V: np.ndarray, Acc: np
                     # starts on the boundary moving inwards: the crossing is the one
                     # after the extremum, not the starting point
                     tm = _root(hder, ta, tb) if hder(tb) < 0.0 else ta
-                    te = _root(hval, tm, tb)
+                    te = _newton(hboth, tm, tb)
                 else:
-                    te = _root(hval, ta, tb)
+                    te = _newton(hboth, ta, tb)
             else:
                 tm = _root(hder, ta, tb)  # the extremum of g inside the interval
                 if hval(tm) >= 0.0:
                     continue  # a dip that stays inside the region
-                te = _root(hval, ta, tm)
+                te = _newton(hboth, ta, tm)
             if best is None or te < best[0]:
-                best = (te, gi)
+                best = (float(te), gi)
             break
     return best

@@ -31,10 +31,35 @@ class _Region:
         self.h = h
         self.phi = expm(self.A * h)
         p = self.phi
-        self.c = (p[0, 0], p[0, 1], p[0, 2], p[1, 0], p[1, 1], p[1, 2])
+        # Python floats: arithmetic on NumPy scalars would cost ~10x in the hot loop
+        self.c = tuple(float(p[i, j]) for i, j in ((0, 0), (0, 1), (0, 2), (1, 0), (1, 1), (1, 2)))
 
     def accel(self, x, v, u):
         return (u - self.friction * v - self.ke * x - self.be * v) / self.mass
+
+
+def _tight(step, add, k, n_full, T, x, v, ke, be, c, s0, limit, h):
+    """Periods k.. with one sub-step each and only the surface guard: sample, propagate
+    exactly, and stop at the first period with a possible crossing (a sign change or a
+    dip of x that the derivative bound cannot exclude) or a divergence.
+
+    Kept as a separate function so that every variable of the hot loop is a fast local.
+    Returns (k, x, v, last command or None, whether period k is already sampled).
+    """
+    c00, c01, c02, c10, c11, c12 = c
+    cmd = None
+    while k < n_full:
+        t = k * T
+        cmd = u, mode, bv = step(t, Measurement(x, v, ke * x + be * v))
+        add((t, x, v, u, mode, bv))
+        x1 = c00 * x + c01 * v + c02 * u
+        v1 = c10 * x + c11 * v + c12 * u
+        if (s0 * x1 <= 0.0 or not -limit <= x1 <= limit
+                or (s0 * v < 0.0 < s0 * v1 and min(s0 * x, s0 * x1) <= 2.0 * h * max(-s0 * v, s0 * v1))):
+            return k, x, v, cmd, True
+        x, v = x1, v1
+        k += 1
+    return k, x, v, cmd, False
 
 
 def run_sampled(scenario, controller, contact, plant) -> tuple[list[Segment], list[Event], bool, str]:
@@ -66,27 +91,23 @@ def run_sampled(scenario, controller, contact, plant) -> tuple[list[Segment], li
     segments: list[Segment] = []
     events: list[Event] = []
     reg = region_for(signs)
-    T_: list[float] = []
-    X_: list[float] = []
-    V_: list[float] = []
-    U_: list[float] = []
-    MODE: list[int] = []
-    BV: list[float] = []
+    rows: list[tuple] = []          # (t, x, ẋ, u, mode, b_v) of the open segment
     u, mode, bv = 0.0, 0, 0.0
 
     def close_segment():
-        z = np.column_stack([X_, V_, U_])
-        segments.append(Segment(t=np.array(T_), z=z, ke=reg.ke, be=reg.be, contact=signs[0] > 0,
-                                A=reg.A, law=None, mode=np.array(MODE, dtype=int), damping=np.array(BV)))
+        a = np.array(rows, dtype=float).reshape(-1, 6)
+        segments.append(Segment(t=a[:, 0].copy(), z=a[:, 1:4].copy(), ke=reg.ke, be=reg.be,
+                                contact=signs[0] > 0, A=reg.A, law=None, mode=a[:, 4].astype(int),
+                                damping=a[:, 5].copy()))
 
-    def record(tt, xx, vv):
-        T_.append(tt); X_.append(xx); V_.append(vv); U_.append(u); MODE.append(mode); BV.append(bv)
+    add = rows.append
 
     def checks():
         return [(g.cx, g.cv, g.c0, g.band, s) for g, s in zip(guards, signs)]
 
-    def crosses(x0, v0, x1, v1):
-        """Scalar pre-check: a sign change, or an extremum of g that may reach across."""
+    def crosses(x0, v0, x1, v1, h=h):
+        """Scalar pre-check: a sign change, or an extremum of g that may reach across
+        (same derivative bound as :func:`~semidamp.sim.events.find_first_crossing`)."""
         for cx, cv, c0, band, s in gchecks:
             if s * (cx * x1 + cv * v1 + c0) + band <= 0.0:
                 return True
@@ -95,39 +116,64 @@ def run_sampled(scenario, controller, contact, plant) -> tuple[list[Segment], li
             else:
                 d0 = s * (cx * v0 + cv * reg.accel(x0, v0, u))
                 d1 = s * (cx * v1 + cv * reg.accel(x1, v1, u))
-            if d0 < 0.0 < d1:
+            # a dip can only reach the boundary if the derivative bound allows it
+            if d0 < 0.0 < d1 and min(s * (cx * x0 + cv * v0 + c0), s * (cx * x1 + cv * v1 + c0)) + band \
+                    <= 2.0 * h * max(-d0, d1):
                 return True
         return False
 
     gchecks = checks()
+    surface_only = len(guards) == 1
+    s0 = signs[0]
     n_periods = math.ceil(t_end / T - 1e-9)
     message, success = "completed", True
     k, resample = 0, False
+    step = controller.step
+    full_period = T * (1 - 1e-12)
+    ke, be = reg.ke, reg.be
+    c00, c01, c02, c10, c11, c12 = reg.c
+    n_full = int(t_end / T * (1 + 1e-12))      # periods that end before t_end
+    tight = m == 1 and surface_only
     while k < n_periods:
+        sampled = False
+        if tight and not resample:
+            # tight loop for the common case (one sub-step per period, only the surface
+            # guard): sample, propagate exactly, and leave at the first period with a
+            # possible crossing (sign change or a dip of x) or a divergence
+            k, x, v, cmd, sampled = _tight(step, add, k, n_full, T, x, v, ke, be, reg.c, s0, limit, h)
+            if cmd is not None:
+                u, mode, bv = cmd
+            if k >= n_periods:
+                break
         t = k * T
-        t_next = min((k + 1) * T, t_end)
+        t_next = (k + 1) * T
+        if t_next > t_end:
+            t_next = t_end
         # --- sample at the start of period k; the force is that of the current plant
         # region, so a sample on a located contact instant reads the right limit b_e ẋ
-        F = reg.ke * x + reg.be * v
-        u, mode, bv = controller.step(t, Measurement(x, v, F))
-        if resample:  # replace the held command of the point recorded at the event
-            U_[-1], MODE[-1], BV[-1] = u, mode, bv
-            resample = False
-        else:
-            record(t, x, v)
+        if not sampled:
+            u, mode, bv = step(t, Measurement(x, v, ke * x + be * v))
+            if resample:  # replace the held command of the point recorded at the event
+                rows[-1] = (rows[-1][0], rows[-1][1], rows[-1][2], u, mode, bv)
+                resample = False
+            else:
+                add((t, x, v, u, mode, bv))
         # --- fast path: whole sub-steps, exact ZOH propagation, no event ---
         i = 0
-        if t_next - t >= T * (1 - 1e-12):
-            c00, c01, c02, c10, c11, c12 = reg.c
+        if t_next - t >= full_period and not sampled:
             while i < m:
                 x1 = c00 * x + c01 * v + c02 * u
                 v1 = c10 * x + c11 * v + c12 * u
-                if crosses(x, v, x1, v1):
+                if surface_only:  # the common case, inlined: sign change or a dip of x
+                    if s0 * x1 <= 0.0 or (s0 * v < 0.0 < s0 * v1
+                                          and min(s0 * x, s0 * x1) <= 2.0 * h * max(-s0 * v, s0 * v1)):
+                        break
+                elif crosses(x, v, x1, v1):
                     break
                 x, v = x1, v1
                 i += 1
                 if i < m:
-                    record(t + i * h, x, v)
+                    add((t + i * h, x, v, u, mode, bv))
         # --- general path: the rest of the period, with event location ---
         tc = t_next if i == m else t + i * h
         while tc < t_next:
@@ -151,7 +197,7 @@ def run_sampled(scenario, controller, contact, plant) -> tuple[list[Segment], li
                 x, v, tc = x1, v1, t1
                 i += 1
                 if tc < t_next:
-                    record(tc, x, v)
+                    add((tc, x, v, u, mode, bv))
                 continue
             te, gi = hit
             ze = expm(reg.A * (te - tc)) @ z0
@@ -159,7 +205,7 @@ def run_sampled(scenario, controller, contact, plant) -> tuple[list[Segment], li
             g = guards[gi]
             residual = g.value(xe, ve)
             if te > tc:
-                record(te, xe, ve)
+                add((te, xe, ve, u, mode, bv))
             close_segment()
             xe, ve = snap(g, xe, ve)
             signs[gi] = -signs[gi]
@@ -168,9 +214,13 @@ def run_sampled(scenario, controller, contact, plant) -> tuple[list[Segment], li
                 return segments, events, False, f"stopped after {len(events)} events at t={te:.6g} s (sim.max_events)"
             reg = region_for(signs)
             gchecks = checks()
-            T_, X_, V_, U_, MODE, BV = [], [], [], [], [], []
+            s0 = signs[0]
+            ke, be = reg.ke, reg.be
+            c00, c01, c02, c10, c11, c12 = reg.c
+            rows = []
+            add = rows.append
             x, v, tc = xe, ve, te
-            record(tc, x, v)
+            add((tc, x, v, u, mode, bv))
             if te - t <= 1e-9 * T:
                 # the event falls on the sample instant (to rounding): the sample sees
                 # the state after it, so the outcome does not hinge on the last bit of x
@@ -180,11 +230,11 @@ def run_sampled(scenario, controller, contact, plant) -> tuple[list[Segment], li
         if resample:
             continue
         if not (math.isfinite(x) and abs(x) <= limit):
-            record(t_next, x, v)
+            add((t_next, x, v, u, mode, bv))
             close_segment()
             return segments, events, False, f"diverged at t={t_next:.6g} s (|x| > {limit:g} m)"
         k += 1
     t = t_end
-    record(t, x, v)
+    add((t, x, v, u, mode, bv))
     close_segment()
     return segments, events, success, message
