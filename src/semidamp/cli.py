@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 from typing import Any, Sequence
+
+from .jsonutil import jsonable
 
 __all__ = ["main"]
 
@@ -21,18 +22,6 @@ EXIT_OK, EXIT_FAILED_RUN, EXIT_USAGE = 0, 1, 2
 
 class UsageError(Exception):
     """Bad command-line input (exit status 2)."""
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if hasattr(value, "item"):
-        return _jsonable(value.item())
-    return value
 
 
 def _load(args) -> Any:
@@ -81,7 +70,7 @@ def cmd_simulate(args) -> int:
         from .report.figures import plot_run
         plot_run(result, args.plot, title=scenario.name)
     if args.json:
-        print(json.dumps(_jsonable(payload)))
+        print(json.dumps(jsonable(payload)))
     else:
         print(f"{scenario.name}: {'ok' if result.success else 'FAILED'} ({result.message})")
         for k, v in metrics.items():

@@ -51,17 +51,20 @@ class KelvinVoigt:
     unilateral: bool = False
 
     def force(self, x: float, xdot: float) -> float:
+        """Reaction force F_e [N] of eq. (2) at x [m], ẋ [m/s] (clamped at 0 if unilateral)."""
         if x <= 0.0:
             return 0.0  # eq. (2), x <= 0
         f = self.stiffness * x + self.damping * xdot  # eq. (2), x > 0
         return max(f, 0.0) if self.unilateral else f
 
     def guards(self) -> tuple[Guard, ...]:
+        """The surface x = 0 and, if unilateral, k_e x + b_e ẋ = 0."""
         if self.unilateral:
             return (SURFACE, Guard(cx=self.stiffness, cv=self.damping, c0=0.0, name="unilateral"))
         return (SURFACE,)
 
     def piece(self, signs: tuple[int, ...]) -> tuple[float, float]:
+        """(k, b) of F_e = k x + b ẋ in a region: (0, 0) out of contact or clamped."""
         if signs[0] < 0:
             return 0.0, 0.0
         if self.unilateral and signs[1] < 0:

@@ -188,10 +188,12 @@ class PiecewiseController:
         """Stateless by default."""
 
     def guards(self) -> tuple[Guard, ...]:  # pragma: no cover - overridden
+        """Switching surfaces of the law (none by default)."""
         return ()
 
     def law(self, signs: tuple[int, ...]) -> Law:  # pragma: no cover - overridden
-        raise NotImplementedError
+        """The law valid in the region with these guard signs (subclasses define it)."""
+        raise NotImplementedError(f"{type(self).__name__} must define law()")
 
     def signs(self, x: float, xdot: float) -> tuple[int, ...]:
         """Guard signs at a measured state (+1 where g >= 0)."""

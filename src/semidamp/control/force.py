@@ -34,9 +34,11 @@ class ForceController(PiecewiseController):
         return Law(offset=((1.0 + kp2) * fd,), kF=-kp2, kv=-self.bf, bv0=bv0, bv1=bv1, xc=xc, mode=CONTACT)
 
     def guards(self) -> tuple[Guard, ...]:
+        """None: one law everywhere."""
         return ()
 
     def law(self, signs: tuple[int, ...] = ()) -> Law:
+        """The force law of eq. (3) (the same in every region)."""
         return self._base()
 
 
@@ -93,9 +95,12 @@ class SemiActiveForceController(ForceController):
         return tuple(guards)
 
     def guards(self) -> tuple[Guard, ...]:
+        """x = x_fd (the kink of |x − x_fd|) and, if b_v,max is finite, the saturation
+        surfaces x = x_fd ± b_v,max/λ; none when λ = 0."""
         return self._guards
 
     def law(self, signs: tuple[int, ...] = ()) -> Law:
+        """Eq. (9) in the region with these guard signs (b_v = ±λ(x − x_fd) or b_v,max)."""
         law = self._laws.get(signs)
         if law is None:
             law = self._laws[signs] = self._region_law(signs)

@@ -31,12 +31,14 @@ class HybridController(PiecewiseController):
         self.force.reset()
 
     def guards(self) -> tuple[Guard, ...]:
+        """The surface x = 0, then the force controller's guards."""
         fg = self.force.guards()
         if fg is not self._force_guards:  # rebuilt only when the force law changes
             self._force_guards, self._guards = fg, (SURFACE,) + fg
         return self._guards
 
     def law(self, signs: tuple[int, ...]) -> Law:
+        """Force law for x >= 0, position law for x < 0 (eq. 3)."""
         if signs[0] >= 0:  # eq. (3): x >= 0
             return self.force.law(signs[1:])
         return self.position.law(())

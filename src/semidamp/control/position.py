@@ -35,7 +35,9 @@ class PositionController(PiecewiseController):
         self._law = Law(offset=tuple(float(v) for v in offset), kx=-self.kp1, kv=-self.kd, mode=FREE)
 
     def guards(self) -> tuple[Guard, ...]:
+        """None: one law everywhere."""
         return ()
 
     def law(self, signs: tuple[int, ...] = ()) -> Law:
+        """The PD law of eq. (3) (the same in every region)."""
         return self._law

@@ -108,7 +108,7 @@ def plot_sweep(xs: Sequence[float], series: dict[str, Sequence[float | None]], p
         y = np.array([np.nan if v is None else v for v in ys], dtype=float)
         a.plot(xs, y, "o-", lw=1, ms=4)
         if target and name in target:
-            a.axhline(target[name], color="tab:red", ls="--", lw=0.8, label="paper")
+            a.axhline(target[name], color="tab:red", ls="--", lw=0.8, label="claim target")
             a.legend(fontsize=8)
         a.set_ylabel(name, fontsize=8)
         a.grid(alpha=0.3)

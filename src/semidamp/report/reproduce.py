@@ -19,6 +19,7 @@ from tqdm import tqdm
 
 from .. import __version__
 from ..analysis import contact_metrics
+from ..jsonutil import jsonable
 from ..scenarios import load_scenario
 from ..sim import simulate
 from .claims import Claim, load_claims, verdict
@@ -171,19 +172,9 @@ def reproduce(out: Path | str, *, progress: bool = True) -> dict[str, Any]:
         "lambda_sweep": [{"lam": v, **{k: r[k] for k in SWEEP_METRICS}, "success": r["success"]}
                          for v, r in zip(LAMBDA_SWEEP, lam)],
     }
-    (out / "metrics.json").write_text(json.dumps(_clean(summary), indent=2))
+    (out / "metrics.json").write_text(json.dumps(jsonable(summary), indent=2))
     (out / "report.md").write_text(_markdown(summary, figs, results))
     return summary
-
-
-def _clean(v: Any) -> Any:
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    if isinstance(v, dict):
-        return {k: _clean(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
-    return v
 
 
 def _markdown(summary: dict[str, Any], figs: dict[str, str], results: dict[str, Any]) -> str:

@@ -36,9 +36,11 @@ class GuardSet:
         return cls(guards, cidx, tuple(kidx))
 
     def initial_signs(self, x: float, xdot: float) -> list[int]:
+        """Sign of every guard at a state (+1 where g >= 0)."""
         return [g.sign(x, xdot) for g in self.guards]
 
     def split(self, signs) -> tuple[tuple[int, ...], tuple[int, ...]]:
+        """The contact model's and the controller's signs, each in its own guard order."""
         return tuple(signs[i] for i in self.contact_index), tuple(signs[i] for i in self.controller_index)
 
 
@@ -55,6 +57,7 @@ def snap(guard: Guard, x: float, xdot: float) -> tuple[float, float]:
 
 
 def event_record(guard: Guard, new_sign: int, t: float, x: float, xdot: float, residual: float) -> Event:
+    """The :class:`Event` of crossing ``guard`` into the side ``new_sign``."""
     if guard == SURFACE:
         kind = "contact" if new_sign > 0 else "release"
     else:
