@@ -22,6 +22,9 @@ __all__ = [
     "InitialParams",
     "SimParams",
     "TRAJECTORY_KINDS",
+    "EstimatorParams",
+    "SensorParams",
+    "ESTIMATOR_METHODS",
     "Scenario",
     "SECTIONS",
 ]
@@ -280,6 +283,104 @@ class SimParams:
             raise ParameterError("sim.max_events", self.max_events, "must be a positive integer")
 
 
+ESTIMATOR_METHODS = ("bfgs", "bfgs-fresh", "bfgs-cumulative", "lbfgs", "rls", "ls", "none")
+
+
+@dataclass(frozen=True)
+class EstimatorParams:
+    """Online impedance learning (section 4).
+
+    Parameters
+    ----------
+    method : str
+        ``bfgs`` (the paper's Algorithm 1), ``bfgs-fresh``, ``bfgs-cumulative``,
+        ``lbfgs``, ``rls``, ``ls``, or ``none`` (the known environment: x_fd uses the
+        true k_e).
+    period : float
+        Estimator sample period [s], > 0. The clock starts at first contact, so the
+        first sample is the touch itself; samples are taken while in contact.
+    k_min : float
+        Floor [N/m] > 0 of the stiffness used for x_fd = F_d / max(k̂, k_min), so x_fd
+        stays positive and finite whatever the estimate.
+    k0, b0 : float
+        Initial estimate z₀ [N/m, N·s/m] (paper, section 5.1: [1000, 0]); x_fd uses k0
+        until the first estimate.
+    delta1, delta2 : float
+        Wolfe constants of eqs. (30)–(31), 0 < δ₁ < δ₂ < 1.
+    eps : float
+        Gradient tolerance ε of Algorithm 1 [N²·m⁻¹-ish, the units of ∇J], > 0.
+    n_max : int
+        Iteration cap per sample (bfgs, lbfgs).
+    memory, window : int
+        L-BFGS memory m and window length N [samples].
+    forgetting : float
+        RLS forgetting factor λ in (0, 1].
+    p0_k, p0_b : float
+        Prior variances of k̃ [(N/m)²] and b̃ [(N·s/m)²] (rls, ls).
+    """
+
+    method: str = "none"
+    period: float = 1e-3
+    k_min: float = 100.0
+    k0: float = 1000.0
+    b0: float = 0.0
+    delta1: float = 0.1
+    delta2: float = 0.5
+    eps: float = 1e-3
+    n_max: int = 20
+    memory: int = 5
+    window: int = 20
+    forgetting: float = 0.99
+    p0_k: float = 1e10
+    p0_b: float = 1e4
+
+    def __post_init__(self) -> None:
+        if self.method not in ESTIMATOR_METHODS:
+            raise ParameterError("estimator.method", self.method, f"must be one of {', '.join(ESTIMATOR_METHODS)}")
+        _check("estimator", self, "period", low=0.0, strict=True)
+        _check("estimator", self, "k_min", low=0.0, strict=True)
+        _check("estimator", self, "k0")
+        _check("estimator", self, "b0")
+        _check("estimator", self, "delta1", low=0.0, strict=True)
+        _check("estimator", self, "delta2", low=0.0, strict=True)
+        if not self.delta1 < self.delta2 < 1.0:
+            raise ParameterError("estimator.delta2", self.delta2,
+                                 f"need delta1 < delta2 < 1 (delta1={self.delta1:g})")
+        _check("estimator", self, "eps", low=0.0, strict=True)
+        _check("estimator", self, "forgetting", low=0.0, strict=True)
+        if self.forgetting > 1.0:
+            raise ParameterError("estimator.forgetting", self.forgetting, "must be <= 1")
+        _check("estimator", self, "p0_k", low=0.0, strict=True)
+        _check("estimator", self, "p0_b", low=0.0, strict=True)
+        for name, low in (("n_max", 1), ("memory", 1), ("window", 2)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < low:
+                raise ParameterError(f"estimator.{name}", v, f"must be an integer >= {low}")
+
+
+@dataclass(frozen=True)
+class SensorParams:
+    """Force measurement (the full sensor model arrives with the UR10 loop).
+
+    Parameters
+    ----------
+    force_noise : float
+        σ [N] >= 0 of seeded additive Gaussian noise on every force sample the
+        estimator and a sampled controller read. A continuous-time controller reads
+        the noise-free force. "1 % noise" means σ = 0.01·F_d.
+    seed : int
+        Seed of the noise generator (runs are deterministic).
+    """
+
+    force_noise: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        _check("sensor", self, "force_noise", low=0.0)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ParameterError("sensor.seed", self.seed, "must be a non-negative integer")
+
+
 def section_fields(cls: type) -> tuple[str, ...]:
     """Names of the fields of a parameter dataclass (its configuration keys)."""
     return tuple(f.name for f in fields(cls))
@@ -296,7 +397,7 @@ class Scenario:
         Short identifier, e.g. ``"paper-fig5"``.
     description : str
         One line for ``semidamp scenarios``.
-    plant, environment, controller, trajectory, initial, sim
+    plant, environment, controller, trajectory, initial, sim, estimator, sensor
         The parameter sections. ``controller.mass`` of ``None`` is resolved to
         ``plant.mass`` on construction.
     notes : str
@@ -311,6 +412,8 @@ class Scenario:
     trajectory: TrajectoryParams = TrajectoryParams()
     initial: InitialParams = InitialParams()
     sim: SimParams = SimParams()
+    estimator: EstimatorParams = EstimatorParams()
+    sensor: SensorParams = SensorParams()
     notes: str = ""
 
     def __post_init__(self) -> None:
@@ -341,4 +444,6 @@ SECTIONS: dict[str, type] = {
     "trajectory": TrajectoryParams,
     "initial": InitialParams,
     "sim": SimParams,
+    "estimator": EstimatorParams,
+    "sensor": SensorParams,
 }

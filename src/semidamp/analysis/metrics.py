@@ -18,7 +18,11 @@ from scipy.signal import find_peaks
 
 from ..sim.result import Segment, SimResult, gauss_legendre
 
-__all__ = ["contact_metrics", "METRIC_KEYS", "SETTLING_BAND"]
+__all__ = ["contact_metrics", "estimator_metrics", "compare_runs", "METRIC_KEYS", "SETTLING_BAND",
+           "K_TOL", "B_TOL"]
+
+#: Convergence bands of the learner: |k̂ − k_e| <= 1 % k_e and |b̂ − b_e| <= 5 % b_e.
+K_TOL, B_TOL = 0.01, 0.05
 
 #: Keys every metrics dict has (values are float, int or None).
 METRIC_KEYS = (
@@ -281,3 +285,66 @@ def contact_metrics(result: SimResult) -> dict[str, Any]:
         sq = _integral(segs, lambda d: ((d["force"] - fd) ** 2, np.ones_like(d["force"])), t_from=t_fc)
         out["rms_force_error_N"] = _num(math.sqrt(max(sq, 0.0) / span))
     return out
+
+
+def _converged_after(t: np.ndarray, ok: np.ndarray) -> float | None:
+    """First sample time after which ``ok`` holds to the end (None if it fails last)."""
+    if len(t) == 0 or not ok[-1]:
+        return None
+    bad = np.flatnonzero(~ok)
+    return float(t[0] if bad.size == 0 else t[bad[-1] + 1])
+
+
+def estimator_metrics(result: SimResult) -> dict[str, Any]:
+    """The learner's figures: final ``k``, ``b``, and ``converged_s``.
+
+    ``converged_s`` [s] is measured from first contact: the time after which
+    |k̂ − k_e| <= 1 % k_e and |b̂ − b_e| <= 5 % b_e hold to the end (None if never).
+    ``x_fd_converged_s`` is the same for |x_fd − F_d/k_e| <= 1 %. Absolute instants
+    are ``converged_at_s`` and ``x_fd_converged_at_s``. For a known environment
+    (``estimator.method = none``) k and b are the true values and the times are 0.
+    """
+    scn = result.scenario
+    ke, be = scn.environment.stiffness, scn.environment.damping
+    method = scn.estimator.method
+    fc = [e.t for e in result.events if e.kind == "contact"]
+    t_fc = result.segments[0].t0 if result.segments and result.segments[0].contact else (fc[0] if fc else None)
+    if result.known_environment:
+        return {"method": method, "k": ke, "b": be, "converged_s": 0.0, "converged_at_s": t_fc,
+                "x_fd_converged_s": 0.0, "x_fd_converged_at_s": t_fc, "samples": 0}
+    out = {"method": method, "k": None, "b": None, "converged_s": None, "converged_at_s": None,
+           "x_fd_converged_s": None, "x_fd_converged_at_s": None, "samples": int(len(result.est_t))}
+    if len(result.est_t) == 0:
+        return out
+    out["k"], out["b"] = _num(result.est_k[-1]), _num(result.est_b[-1])
+    ok = (np.abs(result.est_k - ke) <= K_TOL * ke) & (np.abs(result.est_b - be) <= B_TOL * be)
+    xfd = result.force_desired / ke
+    okx = np.abs(result.est_x_fd - xfd) <= K_TOL * xfd
+    for key, flags in (("converged", ok), ("x_fd_converged", okx)):
+        at = _converged_after(result.est_t, flags)
+        out[f"{key}_at_s"] = at
+        out[f"{key}_s"] = None if at is None or t_fc is None else at - t_fc
+    return out
+
+
+def compare_runs(a: SimResult, b: SimResult, *, key: str = "force", t_from: float | None = None,
+                 n: int = 20001) -> dict[str, float]:
+    """RMS and largest difference of one output of two runs on a common dense grid.
+
+    Parameters
+    ----------
+    a, b : SimResult
+    key : str
+        ``"x"``, ``"xdot"``, ``"force"``, ``"command"`` or ``"damping"``.
+    t_from : float, optional
+        Start of the comparison [s] (default: a's first contact, else 0).
+    n : int
+        Grid points.
+    """
+    if t_from is None:
+        fc = [e.t for e in a.events if e.kind == "contact"]
+        t_from = fc[0] if fc else 0.0
+    t_to = min(a.t[-1], b.t[-1])
+    t = np.linspace(t_from, t_to, n)[1:]
+    d = a.sample(t)[key] - b.sample(t)[key]
+    return {"rms": float(np.sqrt(np.mean(d * d))), "max": float(np.max(np.abs(d)))}

@@ -30,6 +30,10 @@ class HybridController(PiecewiseController):
         self.position.reset()
         self.force.reset()
 
+    def set_stiffness(self, stiffness: float) -> None:
+        """Pass a (learned) environment stiffness to the force controller (x_fd = F_d/k)."""
+        self.force.set_stiffness(stiffness)
+
     def guards(self) -> tuple[Guard, ...]:
         """The surface x = 0, then the force controller's guards."""
         fg = self.force.guards()

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 from ..contact import make_contact
 from ..control import make_controller
+from ..estimation import estimator_from_params
 from ..params import Scenario
 from ..plant import make_plant
+from .common import Learning
 from .continuous import run_continuous
 from .result import Event, Segment, SimResult, assemble
 from .sampled import run_sampled
@@ -13,7 +15,7 @@ from .sampled import run_sampled
 __all__ = ["simulate", "SimResult", "Event", "Segment"]
 
 
-def simulate(scenario: Scenario, *, controller=None) -> SimResult:
+def simulate(scenario: Scenario, *, controller=None, estimator=None) -> SimResult:
     """Simulate a scenario.
 
     Parameters
@@ -24,6 +26,8 @@ def simulate(scenario: Scenario, *, controller=None) -> SimResult:
     controller : Controller, optional
         Use this controller object instead of the scenario's hybrid controller (the
         same objects run on a robot).
+    estimator : Estimator, optional
+        Use this estimator instead of the scenario's ``estimator.method``.
 
     Returns
     -------
@@ -33,7 +37,17 @@ def simulate(scenario: Scenario, *, controller=None) -> SimResult:
     """
     plant = make_plant(scenario.plant)
     contact = make_contact(scenario.environment)
-    ctrl = make_controller(scenario) if controller is None else controller
+    est = estimator_from_params(scenario.estimator) if estimator is None else estimator
+    if controller is None:
+        k = None if est is None else max(scenario.estimator.k0, scenario.estimator.k_min)  # z₀ until learned
+        ctrl = make_controller(scenario, stiffness=k)
+    else:
+        ctrl = controller
+    ctrl.reset()
+    learning = Learning(scenario, est, ctrl)
     run = run_sampled if scenario.controller.period > 0 else run_continuous
-    segments, events, success, message = run(scenario, ctrl, contact, plant)
-    return assemble(segments, events, success, message, scenario.controller.force_desired, scenario)
+    segments, events, success, message = run(scenario, ctrl, contact, plant, learning)
+    res = assemble(segments, events, success, message, scenario.controller.force_desired, scenario)
+    res.set_estimates(learning.log, known=(scenario.environment.stiffness, scenario.environment.damping)
+                      if est is None else None)
+    return res

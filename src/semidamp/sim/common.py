@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+
+import numpy as np
 
 from ..control.base import SURFACE, Guard
 from .result import Event
 
-__all__ = ["GuardSet", "snap", "event_record"]
+__all__ = ["GuardSet", "snap", "event_record", "Learning"]
 
 
 @dataclass
@@ -34,6 +37,14 @@ class GuardSet:
                 guards.append(g)
                 kidx.append(len(guards) - 1)
         return cls(guards, cidx, tuple(kidx))
+
+    def carry_signs(self, old: "GuardSet", signs, x: float, xdot: float) -> list[int]:
+        """Signs for this (rebuilt) set: a guard also in ``old`` keeps its sign, a new
+        one takes the sign of its value at the state."""
+        out = []
+        for g in self.guards:
+            out.append(signs[old.guards.index(g)] if g in old.guards else g.sign(x, xdot))
+        return out
 
     def initial_signs(self, x: float, xdot: float) -> list[int]:
         """Sign of every guard at a state (+1 where g >= 0)."""
@@ -63,3 +74,61 @@ def event_record(guard: Guard, new_sign: int, t: float, x: float, xdot: float, r
     else:
         kind = f"{guard.name}{'+' if new_sign > 0 else '-'}"
     return Event(t=t, kind=kind, x=x, xdot=xdot, residual=residual)
+
+
+class Learning:
+    """The estimator in the loop: its sample clock, force noise, and the x_fd update.
+
+    The clock starts at the first contact (the first sample is the touch itself) and
+    then ticks every ``estimator.period``; a tick is used only in physical contact.
+    After every sample the controller gets x_fd = F_d / max(k̂, k_min).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    estimator : Estimator or None
+        None for the known environment (``estimator.method = none``).
+    controller : Controller
+        Must have ``set_stiffness(k)`` when an estimator is given.
+    """
+
+    def __init__(self, scenario, estimator, controller) -> None:
+        p, sensor = scenario.estimator, scenario.sensor
+        self.estimator, self.controller = estimator, controller
+        self.period, self.k_min = p.period, p.k_min
+        self.fd = scenario.controller.force_desired
+        self.sigma = sensor.force_noise
+        self.rng = np.random.default_rng(sensor.seed)
+        self.t_first = math.inf
+        self.next = math.inf
+        self.log: list[tuple[float, float, float, bool, float]] = []
+        if estimator is not None:
+            if not hasattr(controller, "set_stiffness"):
+                raise TypeError(f"{type(controller).__name__} has no set_stiffness(); it cannot learn x_fd")
+            estimator.reset()
+
+    def noise(self) -> float:
+        """One force-noise sample [N] (0 without noise)."""
+        return float(self.rng.normal(0.0, self.sigma)) if self.sigma > 0 else 0.0
+
+    def start(self, t: float) -> None:
+        """Start the clock at the first contact (no-op afterwards or without an estimator)."""
+        if self.estimator is not None and self.t_first == math.inf:
+            self.t_first = self.next = t
+
+    def due(self, t: float) -> bool:
+        """Whether a sample is due at time t."""
+        return t >= self.next - 1e-12 * max(1.0, abs(t))
+
+    def sample(self, t: float, x: float, xdot: float, force: float) -> None:
+        """Feed one contact sample (``force`` is the measured force, noise included)."""
+        e = self.estimator.update(x, xdot, force)
+        k_used = max(e.k, self.k_min) if math.isfinite(e.k) else self.k_min
+        self.controller.set_stiffness(k_used)
+        self.log.append((t, e.k, e.b, e.converged, self.fd / k_used))
+        self.tick(t)
+
+    def tick(self, t: float) -> None:
+        """Advance the clock past t."""
+        n = math.floor((t - self.t_first) / self.period + 1e-9) + 1
+        self.next = self.t_first + n * self.period

@@ -170,19 +170,34 @@ def _nonlinear(law: Law, mass, friction, ke, be, y0, t0, t_end, hmax, guards, si
     return grid, Y, sol, hit, message
 
 
-def run_continuous(scenario, controller, contact, plant) -> tuple[list[Segment], list[Event], bool, str]:
-    """Simulate continuous-time control; returns segments, events, success and message."""
+def run_continuous(scenario, controller, contact, plant, learning) -> tuple[list[Segment], list[Event], bool, str]:
+    """Simulate continuous-time control; returns segments, events, success and message.
+
+    Segments also end at the estimator's sample instants, where x_fd may move.
+    """
     sim = scenario.sim
     t, t_end = 0.0, sim.duration
     x, v = scenario.initial.position, scenario.initial.velocity
-    controller.reset()
     gs = GuardSet.build(contact.guards(), controller.guards())
     signs = gs.initial_signs(x, v)
     segments: list[Segment] = []
     events: list[Event] = []
     success, message = True, "completed"
     stuck = 0
+
+    def learn(t, x, v):
+        nonlocal gs, signs
+        ke, be = contact.piece(gs.split(signs)[0])
+        learning.sample(t, x, v, ke * x + be * v + learning.noise())
+        new = GuardSet.build(contact.guards(), controller.guards())
+        signs = new.carry_signs(gs, signs, x, v)
+        gs = new
+
+    if learning.estimator is not None and signs[0] > 0:   # starts in contact
+        learning.start(t)
+        learn(t, x, v)
     while True:
+        t_stop = min(learning.next, t_end)
         csigns, ksigns = gs.split(signs)
         law = controller.law(ksigns)
         ke, be = contact.piece(csigns)
@@ -192,20 +207,27 @@ def run_continuous(scenario, controller, contact, plant) -> tuple[list[Segment],
             z0 = np.zeros(A.shape[0])
             z0[0], z0[1], z0[2] = x, v, 1.0
             h = _grid_step(spectral_radius2(A), sim.output_step)
-            grid, Z, hit, fail = _linear(A, z0, t, t_end, h, gs.guards, signs, sim.divergence_limit)
+            grid, Z, hit, fail = _linear(A, z0, t, t_stop, h, gs.guards, signs, sim.divergence_limit)
             seg = Segment(t=grid, z=Z, ke=ke, be=be, contact=in_contact, A=A, law=law)
         else:
             rho = math.sqrt(abs(law.kx + (law.kF - 1) * ke) / plant.mass) + abs(
                 law.kv + (law.kF - 1) * be - plant.friction - law.bv0 - law.bv1 * (x - law.xc)) / plant.mass
             h = _grid_step(rho, sim.output_step)
-            grid, Z, sol, hit, fail = _nonlinear(law, plant.mass, plant.friction, ke, be, (x, v), t, t_end, h,
+            grid, Z, sol, hit, fail = _nonlinear(law, plant.mass, plant.friction, ke, be, (x, v), t, t_stop, h,
                                                  gs.guards, signs, sim.rtol, sim.atol, sim.divergence_limit)
             seg = Segment(t=grid, z=Z[:, :2], ke=ke, be=be, contact=in_contact, sol=sol, law=law)
         segments.append(seg)
         if fail:
             return segments, events, False, fail
         if hit is None:
-            break
+            t, x, v = float(grid[-1]), float(Z[-1, 0]), float(Z[-1, 1])
+            if t >= t_end:
+                break
+            if signs[0] > 0:                     # an estimator sample in contact
+                learn(t, x, v)
+            else:
+                learning.tick(t)
+            continue
         te, gi = hit
         g = gs.guards[gi]
         xe, ve = float(Z[-1, 0]), float(Z[-1, 1])
@@ -223,4 +245,8 @@ def run_continuous(scenario, controller, contact, plant) -> tuple[list[Segment],
         t, x, v = te, xe, ve
         if t >= t_end:
             break
+        if events[-1].kind == "contact" and learning.estimator is not None:
+            learning.start(te)                   # the first sample is the touch itself
+            if learning.due(te):
+                learn(te, xe, ve)
     return segments, events, success, message

@@ -203,6 +203,57 @@ class SimResult:
     scenario: object = None
     extras: dict = field(default_factory=dict)
 
+    #: Estimator samples: times [s], k̂ [N/m], b̂ [N·s/m], its own converged flag, and
+    #: the x_fd [m] used from then on. Empty for the known environment.
+    est_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    est_k: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    est_b: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    est_converged: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
+    est_x_fd: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    #: k̂, b̂ [N/m, N·s/m] and x_fd [m] in force at each output time (the true values
+    #: for a known environment; k₀, b₀ before the first sample).
+    k_hat: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    b_hat: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    x_fd: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    #: True when no estimator ran (``estimator.method = none``).
+    known_environment: bool = True
+
+    def set_estimates(self, log, known=None) -> None:
+        """Store the estimator log and derive the held k_hat, b_hat and x_fd arrays."""
+        scn = self.scenario
+        if known is not None:
+            self.known_environment = True
+            n = len(self.t)
+            self.k_hat, self.b_hat = np.full(n, known[0]), np.full(n, known[1])
+            self.x_fd = np.full(n, self.force_desired / known[0])
+            return
+        self.known_environment = False
+        arr = np.array([r for r in log], dtype=float).reshape(-1, 5)
+        self.est_t, self.est_k, self.est_b = arr[:, 0], arr[:, 1], arr[:, 2]
+        self.est_converged, self.est_x_fd = arr[:, 3].astype(bool), arr[:, 4]
+        p = scn.estimator
+        k0 = max(p.k0, p.k_min)
+        j = np.searchsorted(self.est_t, self.t, side="right") - 1
+        have = j >= 0
+        jj = np.clip(j, 0, None)
+        self.k_hat = np.where(have, self.est_k[jj] if len(arr) else 0.0, p.k0)
+        self.b_hat = np.where(have, self.est_b[jj] if len(arr) else 0.0, p.b0)
+        self.x_fd = np.where(have, self.est_x_fd[jj] if len(arr) else 0.0, self.force_desired / k0)
+
+    def sample(self, t) -> dict[str, np.ndarray]:
+        """Every output at arbitrary times on the dense solution (right limits at jumps)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        starts = np.array([s.t0 for s in self.segments])
+        idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.segments) - 1)
+        out = {k: np.empty(len(t)) for k in ("x", "xdot", "force", "command", "damping")}
+        for i in np.unique(idx):
+            sel = idx == i
+            d = self.segments[i].sample(t[sel])
+            for k in out:
+                out[k][sel] = d[k]
+        out["t"] = t
+        return out
+
     @property
     def contact_events(self) -> list[Event]:
         """Only the surface events (``contact`` and ``release``)."""

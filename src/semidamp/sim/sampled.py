@@ -62,12 +62,16 @@ def _tight(step, add, k, n_full, T, x, v, ke, be, c, s0, limit, h):
     return k, x, v, cmd, False
 
 
-def run_sampled(scenario, controller, contact, plant) -> tuple[list[Segment], list[Event], bool, str]:
-    """Simulate sampled control; returns segments, events, success and message."""
+def run_sampled(scenario, controller, contact, plant, learning) -> tuple[list[Segment], list[Event], bool, str]:
+    """Simulate sampled control; returns segments, events, success and message.
+
+    The estimator (if any) is fed at the control samples in contact once its clock,
+    started at the first contact, is due; every force the controller and the
+    estimator read carries the sensor noise.
+    """
     sim, T = scenario.sim, scenario.controller.period
     t_end, limit = sim.duration, sim.divergence_limit
     x, v = scenario.initial.position, scenario.initial.velocity
-    controller.reset()
     gs = GuardSet.build(contact.guards(), ())
     guards = gs.guards
     signs = gs.initial_signs(x, v)
@@ -133,7 +137,10 @@ def run_sampled(scenario, controller, contact, plant) -> tuple[list[Segment], li
     ke, be = reg.ke, reg.be
     c00, c01, c02, c10, c11, c12 = reg.c
     n_full = int(t_end / T * (1 + 1e-12))      # periods that end before t_end
-    tight = m == 1 and surface_only
+    tight = m == 1 and surface_only and learning.estimator is None and learning.sigma == 0.0
+    learns = learning.estimator is not None
+    if learns and signs[0] > 0:
+        learning.start(0.0)
     while k < n_periods:
         sampled = False
         if tight and not resample:
@@ -152,7 +159,10 @@ def run_sampled(scenario, controller, contact, plant) -> tuple[list[Segment], li
         # --- sample at the start of period k; the force is that of the current plant
         # region, so a sample on a located contact instant reads the right limit b_e ẋ
         if not sampled:
-            u, mode, bv = step(t, Measurement(x, v, ke * x + be * v))
+            F = ke * x + be * v + learning.noise()
+            if learns and signs[0] > 0 and learning.due(t):
+                learning.sample(t, x, v, F)
+            u, mode, bv = step(t, Measurement(x, v, F))
             if resample:  # replace the held command of the point recorded at the event
                 rows[-1] = (rows[-1][0], rows[-1][1], rows[-1][2], u, mode, bv)
                 resample = False
@@ -210,6 +220,8 @@ def run_sampled(scenario, controller, contact, plant) -> tuple[list[Segment], li
             xe, ve = snap(g, xe, ve)
             signs[gi] = -signs[gi]
             events.append(event_record(g, signs[gi], te, xe, ve, residual))
+            if learns and events[-1].kind == "contact":
+                learning.start(te)
             if len(events) >= sim.max_events:
                 return segments, events, False, f"stopped after {len(events)} events at t={te:.6g} s (sim.max_events)"
             reg = region_for(signs)

@@ -1,0 +1,145 @@
+"""Limited-memory BFGS on a sliding window of contact samples (the well-posed form).
+
+The cost is the window's least-squares cost J(z) = Σ_{last N} (F_i − k̃x_i − b̃ẋ_i)²,
+kept as running sums so that J and ∇J cost O(1). Because J is quadratic, the curvature
+pair of every stored step s is exact for the current window: y = ∇²J s = 2 A s (so
+stored steps never go stale). The two-loop recursion (Nocedal & Wright, Algorithm 7.4,
+p. 178) starts from the Jacobi scaling H₀ = diag(1/(2a₁₁), 1/(2a₂₂)), which removes the
+units mismatch between k̃ [N/m] and b̃ [N·s/m]. Steps satisfy the Wolfe conditions
+(30)–(31); at most ``n_max`` iterations run per sample.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+from .base import Estimate, valid_sample
+from .linesearch import wolfe_step
+
+__all__ = ["LBFGSEstimator"]
+
+
+class LBFGSEstimator:
+    """Sliding-window L-BFGS.
+
+    Parameters
+    ----------
+    k0, b0 : float
+        Initial estimate [N/m, N·s/m].
+    memory : int
+        Number m of stored steps.
+    window : int
+        Number N of most recent contact samples in the cost.
+    delta1, delta2 : float
+        Wolfe constants.
+    eps : float
+        Stop when ‖∇J‖/N <= eps (the per-sample gradient of Algorithm 1's test).
+    n_max : int
+        Iteration cap per sample.
+    """
+
+    def __init__(self, k0: float = 1000.0, b0: float = 0.0, *, memory: int = 5, window: int = 20,
+                 delta1: float = 0.1, delta2: float = 0.5, eps: float = 1e-3, n_max: int = 10) -> None:
+        if memory < 1 or window < 2:
+            raise ValueError(f"estimator.memory={memory!r}, estimator.window={window!r}: need memory >= 1, window >= 2")
+        if not 0.0 < delta1 < delta2 < 1.0:
+            raise ValueError(f"estimator.delta1={delta1!r}, estimator.delta2={delta2!r}: need 0 < delta1 < delta2 < 1")
+        self.k0, self.b0 = float(k0), float(b0)
+        self.memory, self.window = int(memory), int(window)
+        self.delta1, self.delta2, self.eps, self.n_max = delta1, delta2, eps, int(n_max)
+        self.reset()
+
+    def reset(self) -> None:
+        """Empty window and memory; back to the initial estimate."""
+        self.z = (self.k0, self.b0)
+        self.samples: deque = deque()
+        self.sums = [0.0] * 5        # Σx², Σxẋ, Σẋ², ΣFx, ΣFẋ
+        self.steps: deque = deque(maxlen=self.memory)
+        self._since_refresh = 0
+        self._est = Estimate(self.k0, self.b0, False, 0)
+        self.iterations = 0
+
+    @property
+    def estimate(self) -> Estimate:
+        """The current estimate."""
+        return self._est
+
+    def _add(self, row, sign):
+        for i, v in enumerate(row):
+            self.sums[i] += sign * v
+
+    def update(self, x: float, xdot: float, force: float) -> Estimate:
+        """Slide the window by one sample and iterate L-BFGS from the previous z."""
+        if not valid_sample(x, xdot, force):
+            return self._est
+        row = (x * x, x * xdot, xdot * xdot, force * x, force * xdot)
+        self.samples.append(row)
+        self._add(row, 1.0)
+        if len(self.samples) > self.window:
+            self._add(self.samples.popleft(), -1.0)
+        self._since_refresh += 1
+        if self._since_refresh >= self.window:     # bound the drift of running sums
+            self.sums = [sum(r[i] for r in self.samples) for i in range(5)]
+            self._since_refresh = 0
+        a11, a12, a22, c1, c2 = self.sums
+        n = len(self.samples)
+
+        def grad(k, b):
+            return 2.0 * (a11 * k + a12 * b - c1), 2.0 * (a12 * k + a22 * b - c2)
+
+        def cost(k, b):
+            return k * (a11 * k + a12 * b) + b * (a12 * k + a22 * b) - 2.0 * (c1 * k + c2 * b)
+
+        h01 = 1.0 / (2.0 * a11) if a11 > 0 else 1.0
+        h02 = 1.0 / (2.0 * a22) if a22 > 0 else 1.0
+        k, b = self.z
+        g1, g2 = grad(k, b)
+        f = cost(k, b)
+        converged, it = False, 0
+        while True:
+            if math.hypot(g1, g2) / n <= self.eps:
+                converged = True
+                break
+            if it >= self.n_max:
+                break
+            # two-loop recursion with exact pairs y = 2 A s for the current window
+            q1, q2 = g1, g2
+            pairs = []
+            for s1, s2 in reversed(self.steps):
+                y1, y2 = 2.0 * (a11 * s1 + a12 * s2), 2.0 * (a12 * s1 + a22 * s2)
+                ys = y1 * s1 + y2 * s2
+                if ys <= 1e-300:
+                    continue
+                rho = 1.0 / ys
+                alpha = rho * (s1 * q1 + s2 * q2)
+                q1, q2 = q1 - alpha * y1, q2 - alpha * y2
+                pairs.append((s1, s2, y1, y2, rho, alpha))
+            r1, r2 = h01 * q1, h02 * q2
+            for s1, s2, y1, y2, rho, alpha in reversed(pairs):
+                beta = rho * (y1 * r1 + y2 * r2)
+                r1, r2 = r1 + s1 * (alpha - beta), r2 + s2 * (alpha - beta)
+            d1, d2 = -r1, -r2
+            dphi0 = g1 * d1 + g2 * d2
+            if not dphi0 < 0.0:
+                d1, d2 = -h01 * g1, -h02 * g2
+                dphi0 = g1 * d1 + g2 * d2
+
+            def phi(gam, k=k, b=b, d1=d1, d2=d2):
+                kk, bb = k + gam * d1, b + gam * d2
+                p1, p2 = grad(kk, bb)
+                return cost(kk, bb), d1 * p1 + d2 * p2
+            gam = wolfe_step(phi, f, dphi0, delta1=self.delta1, delta2=self.delta2)
+            if gam is None:
+                break
+            s1, s2 = gam * d1, gam * d2
+            k, b = k + s1, b + s2
+            self.steps.append((s1, s2))
+            g1, g2 = grad(k, b)
+            f = cost(k, b)
+            it += 1
+        if math.isfinite(k) and math.isfinite(b):
+            self.z = (k, b)
+        self.iterations = it
+        self._est = Estimate(self.z[0], self.z[1], converged, self._est.n_updates + 1)
+        return self._est

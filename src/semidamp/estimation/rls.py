@@ -1,0 +1,140 @@
+"""Least-squares estimators: RLS with forgetting (baseline) and batch LS (reference).
+
+Both use the prior z₀ with covariance P₀ = diag(p0_k, p0_b), i.e. a Tikhonov term
+(z − z₀)ᵀP₀⁻¹(z − z₀) — the documented regularisation that keeps every update finite
+before the data excite both directions (x ≈ 0 or ẋ ≈ 0 at touch and at rest).
+"""
+
+from __future__ import annotations
+
+import math
+
+from .base import Estimate, valid_sample
+
+__all__ = ["RLSEstimator", "LSEstimator"]
+
+
+class RLSEstimator:
+    """Recursive least squares with exponential forgetting, made numerically safe.
+
+    Update (Åström & Wittenmark, *Adaptive Control*, 2nd ed., §2.2):
+    K = Pφ/(λ + φᵀPφ), z ← z + K(F − zᵀφ), P ← (P − Pφφᵀ P/(λ + φᵀPφ))/λ.
+
+    Safety: P is stored as its three distinct entries (symmetric by construction); when
+    trace(P) exceeds ``trace_max`` (default trace(P₀)) P is scaled back, which bounds
+    the λ⁻ⁿ windup of the unexcited direction in steady contact; a determinant floor
+    keeps P positive definite.
+
+    Parameters
+    ----------
+    k0, b0 : float
+        Prior mean z₀ [N/m, N·s/m].
+    p0_k, p0_b : float
+        Prior variances [(N/m)², (N·s/m)²].
+    forgetting : float
+        λ in (0, 1].
+    trace_max : float or None
+        Windup bound on trace(P); None means trace(P₀).
+    """
+
+    def __init__(self, k0: float = 1000.0, b0: float = 0.0, *, p0_k: float = 1e10, p0_b: float = 1e4,
+                 forgetting: float = 0.99, trace_max: float | None = None) -> None:
+        if not 0.0 < forgetting <= 1.0:
+            raise ValueError(f"estimator.forgetting={forgetting!r}: must be in (0, 1]")
+        if not (p0_k > 0 and p0_b > 0):
+            raise ValueError(f"estimator.p0_k={p0_k!r}, estimator.p0_b={p0_b!r}: must be > 0")
+        self.k0, self.b0, self.p0 = float(k0), float(b0), (float(p0_k), float(p0_b))
+        self.lam = float(forgetting)
+        self.trace_max = float(trace_max) if trace_max is not None else p0_k + p0_b
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to the prior."""
+        self.z = (self.k0, self.b0)
+        self.P = (self.p0[0], 0.0, self.p0[1])
+        self._est = Estimate(self.k0, self.b0, False, 0)
+
+    @property
+    def estimate(self) -> Estimate:
+        """The current estimate."""
+        return self._est
+
+    def update(self, x: float, xdot: float, force: float) -> Estimate:
+        """One RLS step (a degenerate sample is skipped)."""
+        if not valid_sample(x, xdot, force):
+            return self._est
+        p11, p12, p22 = self.P
+        k, b = self.z
+        lam = self.lam
+        q1, q2 = p11 * x + p12 * xdot, p12 * x + p22 * xdot          # Pφ
+        den = lam + x * q1 + xdot * q2
+        e = force - (k * x + b * xdot)
+        k, b = k + q1 / den * e, b + q2 / den * e
+        p11, p12, p22 = (p11 - q1 * q1 / den) / lam, (p12 - q1 * q2 / den) / lam, (p22 - q2 * q2 / den) / lam
+        tr = p11 + p22
+        if tr > self.trace_max:                                    # anti-windup
+            s = self.trace_max / tr
+            p11, p12, p22 = p11 * s, p12 * s, p22 * s
+            tr = self.trace_max
+        floor = 1e-12 * tr
+        if p11 * p22 - p12 * p12 < floor * tr:                     # keep P positive definite
+            p11, p22 = p11 + floor, p22 + floor
+        if all(math.isfinite(v) for v in (k, b, p11, p12, p22)):
+            self.z, self.P = (k, b), (p11, p12, p22)
+        rel = abs(q1 / den * e) / max(abs(self.z[0]), 1e-300) + abs(q2 / den * e) / max(abs(self.z[1]), 1e-300)
+        self._est = Estimate(self.z[0], self.z[1], rel < 1e-6, self._est.n_updates + 1)
+        return self._est
+
+
+class LSEstimator:
+    """Least squares over all samples from accumulated normal equations (O(1) per update).
+
+    z = (P₀⁻¹ + Σφφᵀ)⁻¹ (P₀⁻¹ z₀ + ΣφF): the offline reference, and RLS with λ = 1 in
+    closed form. ``converged`` means the data's own normal matrix is well conditioned
+    (reciprocal condition number of its correlation form above 1e-8).
+
+    Parameters
+    ----------
+    k0, b0, p0_k, p0_b : float
+        Prior, as for :class:`RLSEstimator`.
+    """
+
+    def __init__(self, k0: float = 1000.0, b0: float = 0.0, *, p0_k: float = 1e10, p0_b: float = 1e4) -> None:
+        if not (p0_k > 0 and p0_b > 0):
+            raise ValueError(f"estimator.p0_k={p0_k!r}, estimator.p0_b={p0_b!r}: must be > 0")
+        self.k0, self.b0, self.p0 = float(k0), float(b0), (float(p0_k), float(p0_b))
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget all samples."""
+        self.S = [0.0] * 5      # Σx², Σxẋ, Σẋ², ΣFx, ΣFẋ
+        self._est = Estimate(self.k0, self.b0, False, 0)
+
+    @property
+    def estimate(self) -> Estimate:
+        """The current estimate."""
+        return self._est
+
+    def update(self, x: float, xdot: float, force: float) -> Estimate:
+        """Add one sample and solve the 2×2 normal equations."""
+        if not valid_sample(x, xdot, force):
+            return self._est
+        S = self.S
+        S[0] += x * x
+        S[1] += x * xdot
+        S[2] += xdot * xdot
+        S[3] += force * x
+        S[4] += force * xdot
+        w1, w2 = 1.0 / self.p0[0], 1.0 / self.p0[1]
+        a11, a12, a22 = S[0] + w1, S[1], S[2] + w2
+        c1, c2 = S[3] + w1 * self.k0, S[4] + w2 * self.b0
+        det = a11 * a22 - a12 * a12
+        if not det > 0.0 or not math.isfinite(det):
+            return self._est
+        k, b = (a22 * c1 - a12 * c2) / det, (a11 * c2 - a12 * c1) / det
+        well = False
+        if S[0] > 0.0 and S[2] > 0.0:  # reciprocal condition of the scaled (correlation) matrix
+            r = abs(S[1]) / math.sqrt(S[0] * S[2])
+            well = (1.0 - r) / (1.0 + r) > 1e-8
+        self._est = Estimate(k, b, well, self._est.n_updates + 1)
+        return self._est
