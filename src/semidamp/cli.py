@@ -1,4 +1,4 @@
-"""Command-line interface: ``semidamp scenarios | simulate | reproduce``.
+"""Command-line interface: ``semidamp scenarios | simulate | estimate | reproduce``.
 
 Thin by design: it parses, loads a scenario, calls the library and prints. Bad input
 (an unknown key, a NaN, a negative mass, ...) prints one line naming the key and the
@@ -59,11 +59,13 @@ def cmd_simulate(args) -> int:
     scenario = _load(args)
     _check_writable(args.plot, "--plot")
     _check_writable(args.log, "--log")
-    from .analysis import contact_metrics
+    from .analysis import contact_metrics, estimator_metrics
     from .sim import simulate
     result = simulate(scenario)
     metrics = contact_metrics(result)
-    payload = {"scenario": scenario.name, "success": result.success, "message": result.message, **metrics}
+    est = estimator_metrics(result)
+    payload = {"scenario": scenario.name, "success": result.success, "message": result.message, **metrics,
+               "estimator": {k: est[k] for k in ("method", "k", "b", "converged_s")}}
     if args.log:
         write_log(result, args.log)
     if args.plot:
@@ -73,9 +75,76 @@ def cmd_simulate(args) -> int:
         print(json.dumps(jsonable(payload)))
     else:
         print(f"{scenario.name}: {'ok' if result.success else 'FAILED'} ({result.message})")
-        for k, v in metrics.items():
+        for k, v in list(metrics.items()) + [(f"estimator.{k}", v) for k, v in payload["estimator"].items()]:
             print(f"  {k:<22} {'—' if v is None else (f'{v:.6g}' if isinstance(v, float) else v)}")
     return EXIT_OK if result.success else EXIT_FAILED_RUN
+
+
+REQUIRED_COLUMNS = ("t", "x", "xdot", "force")
+
+
+def read_log(path: str) -> tuple[dict[str, list[float]], int]:
+    """Read the numeric columns t, x, xdot, force of a log CSV.
+
+    Returns the columns and the number of rows skipped (non-numeric, NaN or short).
+    Raises :class:`UsageError` for a missing file or column.
+    """
+    import csv
+    import math
+    try:
+        fh = open(path, newline="")
+    except OSError as exc:
+        raise UsageError(f"{path}: {exc.strerror}") from None
+    with fh:
+        reader = csv.reader(fh)
+        header = [h.strip() for h in next(reader, [])]
+        for col in REQUIRED_COLUMNS:
+            if col not in header:
+                raise UsageError(f"{path}: missing column {col!r} (need {', '.join(REQUIRED_COLUMNS)})")
+        idx = [header.index(c) for c in REQUIRED_COLUMNS]
+        cols: dict[str, list[float]] = {c: [] for c in REQUIRED_COLUMNS}
+        skipped = 0
+        for row in reader:
+            try:
+                vals = [float(row[i]) for i in idx]
+            except (ValueError, IndexError):
+                skipped += 1
+                continue
+            if not all(math.isfinite(v) for v in vals):
+                skipped += 1
+                continue
+            for c, v in zip(REQUIRED_COLUMNS, vals):
+                cols[c].append(v)
+    return cols, skipped
+
+
+def cmd_estimate(args) -> int:
+    from .estimation import LEARNING_METHODS, make_estimator
+    if args.method not in LEARNING_METHODS:
+        raise UsageError(f"--method={args.method!r}: must be one of {', '.join(LEARNING_METHODS)}")
+    _check_writable(args.plot, "--plot")
+    cols, skipped = read_log(args.log)
+    est = make_estimator(args.method)
+    used, hist = 0, []
+    for t, x, v, f in zip(cols["t"], cols["x"], cols["xdot"], cols["force"]):
+        contact = f > args.contact_force if args.contact_force is not None else x > 0.0
+        if not contact:
+            continue
+        e = est.update(x, v, f)
+        used += 1
+        hist.append((t, e.k, e.b))
+    e = est.estimate
+    payload = {"method": args.method, "k": e.k if used else None, "b": e.b if used else None,
+               "converged_s": None, "samples_used": used, "rows_skipped": skipped}
+    if args.plot and hist:
+        from .report.figures import plot_estimates
+        plot_estimates({args.method: hist}, args.plot, title=f"{args.method} on {Path(args.log).name}")
+    if args.json:
+        print(json.dumps(jsonable(payload)))
+    else:
+        print(f"{args.method}: k = {payload['k']} N/m, b = {payload['b']} N·s/m "
+              f"({used} contact samples, {skipped} rows skipped)")
+    return EXIT_OK
 
 
 def cmd_reproduce(args) -> int:
@@ -107,6 +176,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--plot", metavar="FILE.png", help="save position/force/damping plots")
     s.add_argument("--log", metavar="FILE.csv", help="write t,x,xdot,force,command,mode,in_contact")
     s.set_defaults(func=cmd_simulate)
+
+    s = sub.add_parser("estimate", help="estimate k_e and b_e from a recorded log (t,x,xdot,force)")
+    s.add_argument("log", metavar="LOG.csv", help="CSV with a header and columns t, x, xdot, force (SI)")
+    s.add_argument("--method", default="ls", help="bfgs | bfgs-fresh | bfgs-cumulative | lbfgs | rls | ls")
+    s.add_argument("--contact-force", type=float, metavar="N",
+                   help="rows with force > N are contact (default: rows with x > 0)")
+    s.add_argument("--json", action="store_true", help="print exactly one JSON object")
+    s.add_argument("--plot", metavar="FILE.png", help="plot the estimates over the log's time")
+    s.set_defaults(func=cmd_estimate)
 
     s = sub.add_parser("reproduce", help="reproduce the paper's figures and verdicts into a report")
     s.add_argument("--out", required=True, metavar="DIR", help="output directory (created)")

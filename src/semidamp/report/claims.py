@@ -31,6 +31,8 @@ class Claim:
         Absolute tolerance in the metric's unit.
     reference : dict or None
         ``{"scenario", "metric", "factor"}``: the target is factor × that metric.
+    per_method : bool
+        Evaluate once per learning method (``estimator.method``) of the scenario.
     """
 
     id: str
@@ -42,6 +44,7 @@ class Claim:
     value: float | None = None
     tolerance: float = 0.0
     reference: dict | None = None
+    per_method: bool = False
 
     def __post_init__(self) -> None:
         if self.comparator not in COMPARATORS:
@@ -91,12 +94,14 @@ def load_claims() -> list[Claim]:
     return [Claim(**rec) for rec in tomllib.loads(text)["claim"]]
 
 
-def verdict(claim: Claim, metrics: dict[str, dict[str, Any]]) -> dict[str, Any]:
-    """Evaluate one claim on computed metrics (``{scenario: metrics}``)."""
+def verdict(claim: Claim, metrics: dict[str, dict[str, Any]], *, method: str | None = None) -> dict[str, Any]:
+    """Evaluate one claim on computed metrics (``{scenario: metrics}``); ``method``
+    labels a per-method verdict."""
     measured = metrics[claim.scenario].get(claim.metric)
     target = claim.target(metrics)
     holds = claim.holds_for(measured, target)
-    return {"id": claim.id, "figure": claim.figure, "text": claim.text, "scenario": claim.scenario,
+    return {"id": claim.id if method is None else f"{claim.id} [{method}]", "method": method,
+            "figure": claim.figure, "text": claim.text, "scenario": claim.scenario,
             "metric": claim.metric, "comparator": claim.comparator, "target": target,
             "tolerance": claim.tolerance, "measured": measured,
             "verdict": "holds" if holds else "fails"}

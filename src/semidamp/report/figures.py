@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["plot_run", "plot_paper_figure", "plot_comparison", "plot_sweep"]
+__all__ = ["plot_run", "plot_paper_figure", "plot_comparison", "plot_sweep", "plot_estimates", "plot_learning"]
 
 
 def _contact_window(result) -> tuple[float, float] | None:
@@ -115,6 +115,60 @@ def plot_sweep(xs: Sequence[float], series: dict[str, Sequence[float | None]], p
         if logx:
             a.set_xscale("symlog", linthresh=min([x for x in xs if x > 0], default=1.0))
     axes[-1, 0].set_xlabel(xlabel)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_estimates(histories: dict, path, *, title: str, truth: tuple[float, float] | None = None,
+                   t_window: tuple[float, float] | None = None) -> None:
+    """k̂ and b̂ vs time for several methods (like the paper's fig. 6).
+
+    ``histories`` maps a label to rows (t, k̂, b̂).
+    """
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for label, rows in histories.items():
+        a = np.asarray(rows, dtype=float).reshape(-1, 3)
+        if t_window:
+            a = a[(a[:, 0] >= t_window[0]) & (a[:, 0] <= t_window[1])]
+        axes[0].plot(a[:, 0], a[:, 1], lw=1, label=label, drawstyle="steps-post")
+        axes[1].plot(a[:, 0], a[:, 2], lw=1, label=label, drawstyle="steps-post")
+    if truth:
+        axes[0].axhline(truth[0], color="k", ls=":", lw=0.8, label="true")
+        axes[1].axhline(truth[1], color="k", ls=":", lw=0.8, label="true")
+        axes[1].set_ylim(min(-5.0, truth[1] * -0.5), truth[1] * 3)
+        axes[0].set_ylim(0, truth[0] * 1.5)
+    axes[0].set_ylabel("k̂ [N/m]")
+    axes[1].set_ylabel("b̂ [N·s/m]")
+    axes[1].set_xlabel("t [s]")
+    for a in axes:
+        a.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=2)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_learning(series: dict, path, *, title: str, ylabel: str, truth: float | None = None,
+                  t_window: tuple[float, float] | None = None, logy: bool = False) -> None:
+    """One quantity (e.g. x_fd) vs time for several methods (like the paper's fig. 7)."""
+    fig, ax = plt.subplots(figsize=(8, 3.6))
+    for label, (t, y) in series.items():
+        t, y = np.asarray(t), np.asarray(y)
+        if t_window:
+            sel = (t >= t_window[0]) & (t <= t_window[1])
+            t, y = t[sel], y[sel]
+        ax.plot(t, y, lw=1, label=label, drawstyle="steps-post")
+    if truth is not None:
+        ax.axhline(truth, color="k", ls=":", lw=0.8, label="true")
+    if logy:
+        ax.set_yscale("log")
+    ax.set_ylabel(ylabel)
+    ax.set_xlabel("t [s]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

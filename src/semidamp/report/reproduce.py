@@ -15,15 +15,17 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from tqdm import tqdm
 
 from .. import __version__
-from ..analysis import contact_metrics
+from ..analysis import compare_runs, contact_metrics, estimator_metrics
+from ..estimation import LEARNING_METHODS
 from ..jsonutil import jsonable
 from ..scenarios import load_scenario
 from ..sim import simulate
 from .claims import Claim, load_claims, verdict
-from .figures import plot_comparison, plot_paper_figure, plot_sweep
+from .figures import plot_comparison, plot_estimates, plot_learning, plot_paper_figure, plot_sweep
 
 __all__ = ["reproduce", "CANDIDATES", "LAMBDA_SWEEP", "PAPER_FIGURES"]
 
@@ -38,6 +40,9 @@ CANDIDATES = (
     ("environment.damping", "environment damping b_e [N·s/m]", (0.0, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0)),
     ("environment.unilateral", "unilateral contact (surface cannot pull)", (False, True)),
 )
+
+#: The learning scenario of figs. 6–8.
+LEARNING_SCENARIO = "paper-fig8-learning"
 
 #: λ values [N·s/m²] of the fig. 8 sweep.
 LAMBDA_SWEEP = (0.0, 1e4, 3e4, 1e5, 3e5, 8.99e5, 2e6, 5e6)
@@ -58,15 +63,23 @@ class _Runner:
         self.bar.total += n
         self.bar.refresh()
 
-    def metrics(self, name: str, overrides: tuple = ()) -> dict[str, Any]:
+    def metrics(self, name: str, overrides: tuple = (), *, keep: bool = False,
+                known: Any = None) -> dict[str, Any]:
+        """Contact and estimator metrics of one run; ``known`` adds the comparison with
+        a known-environment run; ``keep`` keeps the result for figures."""
         key = (name, overrides)
         if key not in self.cache:
             self.bar.set_postfix_str(f"{name} {' '.join(f'{k}={v}' for k, v in overrides)}"[:60])
             res = simulate(load_scenario(name, dict(overrides)))
             m = contact_metrics(res)
+            for k, v in estimator_metrics(res).items():
+                m[k if k.startswith("x_fd") else f"estimator_{k}"] = v
+            if known is not None:
+                m["force_rms_vs_known_N"] = compare_runs(res, known, key="force")["rms"]
+                m["position_rms_vs_known_m"] = compare_runs(res, known, key="x")["rms"]
             m["success"], m["message"] = res.success, res.message
             self.cache[key] = m
-            if not overrides:
+            if not overrides or keep:
                 self.results[key] = res
             self.bar.update(1)
         return self.cache[key]
@@ -125,10 +138,16 @@ def reproduce(out: Path | str, *, progress: bool = True) -> dict[str, Any]:
     claims = load_claims()
     runner = _Runner(progress)
     try:
-        runner.plan(len(PAPER_FIGURES))
+        runner.plan(len(PAPER_FIGURES) + len(LEARNING_METHODS))
         base = {name: runner.metrics(name) for name in PAPER_FIGURES}
-        verdicts = [verdict(c, base) for c in claims]
-        failing = [c for c, v in zip(claims, verdicts) if v["verdict"] == "fails"]
+        known = runner.results[("paper-fig8", ())]
+        learn = {m: runner.metrics(LEARNING_SCENARIO, (("estimator.method", m),), keep=True, known=known)
+                 for m in LEARNING_METHODS}
+        core = [c for c in claims if not c.per_method]
+        verdicts = [verdict(c, base) for c in core]
+        failing = [c for c, v in zip(core, verdicts) if v["verdict"] == "fails"]
+        learn_verdicts = [verdict(c, {c.scenario: learn[m]}, method=m)
+                          for c in claims if c.per_method for m in LEARNING_METHODS]
         per_scenario_runs = {s for c in failing for s in c.scenarios()}
         runner.plan(len(per_scenario_runs) * sum(len(v) for _, _, v in CANDIDATES) + len(LAMBDA_SWEEP))
         sweeps = {c.id: _claim_sweeps(c, runner) for c in failing}
@@ -163,11 +182,26 @@ def reproduce(out: Path | str, *, progress: bool = True) -> dict[str, Any]:
                                if c in failing and v["target"] is not None})
             figs[f"sweep:{key}"] = fn
 
+    lres = {m: runner.results[(LEARNING_SCENARIO, (("estimator.method", m),))] for m in LEARNING_METHODS}
+    t_fc = next(e.t for e in known.events if e.kind == "contact")
+    win = (t_fc - 0.002, t_fc + 0.05)
+    ke, be = known.scenario.environment.stiffness, known.scenario.environment.damping
+    plot_estimates({m: np.column_stack([r.est_t, r.est_k, r.est_b]) for m, r in lres.items()},
+                   out / "fig6_estimates.png", title="Fig. 6 analogue: k̂ and b̂ (paper-fig8-learning)",
+                   truth=(ke, be), t_window=win)
+    plot_learning({m: (r.est_t, r.est_x_fd) for m, r in lres.items()}, out / "fig7_x_fd.png",
+                  title="Fig. 7 analogue: x_fd = F_d / max(k̂, k_min)", ylabel="x_fd [m]",
+                  truth=known.force_desired / ke, t_window=win, logy=True)
+    default = load_scenario(LEARNING_SCENARIO).estimator.method
+    plot_comparison({"known environment (paper-fig8)": known, f"learned: {default}": lres[default],
+                     "learned: bfgs (paper's Algorithm 1)": lres["bfgs"]}, out / "fig8_learning.png",
+                    title="Fig. 8 analogue: known vs learned environment")
     summary = {
         "semidamp_version": __version__,
         "generated": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "scenarios": base,
-        "claims": verdicts,
+        "claims": verdicts + learn_verdicts,
+        "learning": {"scenario": LEARNING_SCENARIO, "default_method": default, "methods": learn},
         "disagreements": sweeps,
         "lambda_sweep": [{"lam": v, **{k: r[k] for k in SWEEP_METRICS}, "success": r["success"]}
                          for v, r in zip(LAMBDA_SWEEP, lam)],
@@ -222,14 +256,16 @@ def _markdown(summary: dict[str, Any], figs: dict[str, str], results: dict[str, 
     w("")
     w("| claim | paper says | metric | target | measured | verdict |")
     w("|---|---|---|---|---|---|")
-    for v in summary["claims"]:
+    for v in [c for c in summary["claims"] if not c.get("method")]:
         cmp = {"approx": "≈", "eq": "=", "le": "≤", "ge": "≥", "lt": "<", "gt": ">"}[v["comparator"]]
         tol = f" ± {_fmt(v['tolerance'])}" if v["comparator"] in ("approx", "eq") and v["tolerance"] else ""
         w(f"| {v['id']} | {v['text']} | `{v['scenario']}`: `{v['metric']}` | {cmp} {_fmt(v['target'])}{tol} "
           f"| {_fmt(v['measured'])} | **{v['verdict']}** |")
     w("")
-    n_fail = sum(v["verdict"] == "fails" for v in summary["claims"])
-    w(f"{len(summary['claims']) - n_fail} of {len(summary['claims'])} claims hold in the faithful simulation.")
+    core = [c for c in summary["claims"] if not c.get("method")]
+    n_fail = sum(v["verdict"] == "fails" for v in core)
+    w(f"{len(core) - n_fail} of {len(core)} claims about figs. 4, 5 and 8 hold in the faithful simulation "
+      "(the learning claims follow below, per method).")
     w("")
     if summary["disagreements"]:
         w("## Where the paper and the simulation disagree")
@@ -271,6 +307,37 @@ def _markdown(summary: dict[str, Any], figs: dict[str, str], results: dict[str, 
           f"damping that the paper's discussion leaves out; the continuous loop run here lost "
           f"contact {summary['scenarios']['paper-fig4']['contact_losses']} time(s).")
         w("")
+    L_ = summary["learning"]
+    w("## Impedance learning (figs. 6–8): `paper-fig8-learning`")
+    w("")
+    w(f"The learner is fed from the instant of first contact at 1 kHz; x_fd = F_d / max(k̂, k_min) "
+      f"is updated at every sample and uses z₀ = [1000, 0] until then. The scenario's default "
+      f"method is **{L_['default_method']}** (the best well-posed one, see the benchmark in the README). "
+      f"`bfgs` is the paper's Algorithm 1 in its canonical reading: per-sample cost, z and B⁻¹ "
+      f"carried over.")
+    w("")
+    cols = ("estimator_k", "estimator_b", "estimator_converged_s", "x_fd_converged_s", "peak_force_N",
+            "settling_time_s", "contact_losses", "force_rms_vs_known_N", "position_rms_vs_known_m")
+    w("| method | " + " | ".join(f"`{c}`" for c in cols) + " |")
+    w("|---|" + "---|" * len(cols))
+    for m, row in L_["methods"].items():
+        w(f"| {m} | " + " | ".join(_fmt(row[c]) for c in cols) + " |")
+    w("")
+    w("`converged_s` counts from first contact until |k̂ − k_e| ≤ 1 % and |b̂ − b_e| ≤ 5 % hold to "
+      "the end; — means never.")
+    w("")
+    w("![fig6](fig6_estimates.png)")
+    w("")
+    w("![fig7](fig7_x_fd.png)")
+    w("")
+    w("![fig8 learning](fig8_learning.png)")
+    w("")
+    w("| claim | method | measured | target | verdict |")
+    w("|---|---|---|---|---|")
+    for v in summary["claims"]:
+        if v.get("method"):
+            w(f"| {v['text']} | {v['method']} | {_fmt(v['measured'])} | ≤ {_fmt(v['target'])} | **{v['verdict']}** |")
+    w("")
     w("## λ sweep (paper-fig8, b_f = 1)")
     w("")
     w("| λ [N·s/m²] | " + " | ".join(f"`{m}`" for m in SWEEP_METRICS) + " |")

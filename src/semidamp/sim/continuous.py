@@ -233,6 +233,7 @@ def run_continuous(scenario, controller, contact, plant, learning) -> tuple[list
         xe, ve = float(Z[-1, 0]), float(Z[-1, 1])
         residual = g.value(xe, ve)
         xe, ve = snap(g, xe, ve)
+        seg.z[-1, 0], seg.z[-1, 1] = xe, ve      # both limits of the event lie on the guard
         signs = list(signs)
         signs[gi] = -signs[gi]
         events.append(event_record(g, signs[gi], te, xe, ve, residual))

@@ -214,10 +214,11 @@ def run_sampled(scenario, controller, contact, plant, learning) -> tuple[list[Se
             xe, ve = float(ze[0]), float(ze[1])
             g = guards[gi]
             residual = g.value(xe, ve)
+            xs, vs = snap(g, xe, ve)                 # both limits of the event lie on the guard
             if te > tc:
-                add((te, xe, ve, u, mode, bv))
+                add((te, xs, vs, u, mode, bv))
             close_segment()
-            xe, ve = snap(g, xe, ve)
+            xe, ve = xs, vs
             signs[gi] = -signs[gi]
             events.append(event_record(g, signs[gi], te, xe, ve, residual))
             if learns and events[-1].kind == "contact":
