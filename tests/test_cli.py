@@ -74,3 +74,43 @@ def test_bad_input_one_line_exit_2_nothing_written(capsys, tmp_path, args, needl
 def test_console_script_no_traceback(tmp_path):
     p = subprocess.run([sys.executable, "-m", "semidamp.cli", "simulate", "nope"], capture_output=True, text=True)
     assert p.returncode == 2 and "Traceback" not in p.stderr and "no such built-in scenario" in p.stderr
+
+
+def test_simulate_json_has_estimator_object(capsys):
+    code, out, _ = run(capsys, "simulate", "paper-fig8-learning", "--json", "--set", "sim.duration=1.05")
+    est = json.loads(out)["estimator"]
+    assert code == 0 and est["method"] == "ls"
+    assert est["k"] == pytest.approx(1e4, rel=1e-3) and est["b"] == pytest.approx(20, rel=1e-2)
+    assert 0 <= est["converged_s"] <= 0.01
+    code, out, _ = run(capsys, "simulate", "paper-fig8-learning", "--json", "--set", "sim.duration=1.05",
+                       "--set", "estimator.method=bfgs")
+    assert json.loads(out)["estimator"]["converged_s"] is None
+
+
+def test_estimate_from_a_simulated_log(capsys, tmp_path):
+    log = tmp_path / "run.csv"
+    run(capsys, "simulate", "paper-fig8-learning", "--set", "sim.duration=1.1", "--log", str(log))
+    code, out, _ = run(capsys, "estimate", str(log), "--json", "--plot", str(tmp_path / "e.png"))
+    data = json.loads(out)
+    assert code == 0 and data["method"] == "ls" and data["converged_s"] is None
+    assert data["k"] == pytest.approx(1e4, rel=1e-4) and data["b"] == pytest.approx(20, rel=1e-3)
+    assert data["samples_used"] > 100 and data["rows_skipped"] == 0
+    assert (tmp_path / "e.png").stat().st_size > 10_000
+    code, out, _ = run(capsys, "estimate", str(log), "--json", "--contact-force", "0.5", "--method", "rls")
+    assert json.loads(out)["method"] == "rls" and json.loads(out)["samples_used"] > 100
+
+
+def test_estimate_bad_logs(capsys, tmp_path):
+    f = tmp_path / "bad.csv"
+    f.write_text("t,x,force\n0,1,2\n")
+    code, out, err = run(capsys, "estimate", str(f))
+    assert code == 2 and "missing column 'xdot'" in err and len(err.strip().splitlines()) == 1
+    f.write_text("t,x,xdot,force\n0,0.001,0.1,12\nabc,1,2,3\n0.1,nan,1,1\n0.2,0.002,0.0\n0.3,0.001,-0.1,8\n"
+                 "0.4,0.0015,0.05,16\n")
+    code, out, _ = run(capsys, "estimate", str(f), "--json")
+    data = json.loads(out)
+    assert code == 0 and data["rows_skipped"] == 3 and data["samples_used"] == 3
+    code, _, err = run(capsys, "estimate", str(tmp_path / "nope.csv"))
+    assert code == 2 and "nope.csv" in err
+    code, _, err = run(capsys, "estimate", str(f), "--method", "magic")
+    assert code == 2 and "--method='magic'" in err

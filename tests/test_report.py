@@ -40,9 +40,15 @@ def test_reproduce_writes_report_figures_and_metrics(report):
         assert fig in text
     data = json.loads((out / "metrics.json").read_text())
     assert set(data["scenarios"]) == {"paper-fig4", "paper-fig5", "paper-fig8"}
-    assert len(data["claims"]) == len(load_claims())
+    from semidamp.estimation import LEARNING_METHODS
+    claims = load_claims()
+    n_expected = sum(len(LEARNING_METHODS) if c.per_method else 1 for c in claims)
+    assert len(data["claims"]) == n_expected
+    assert data["learning"]["default_method"] in LEARNING_METHODS
+    for fig in ("fig6_estimates.png", "fig7_x_fd.png", "fig8_learning.png"):
+        assert (out / fig).stat().st_size > 10_000 and fig in text
     # every failing claim gets one sweep per candidate explanation
-    failing = [c["id"] for c in data["claims"] if c["verdict"] == "fails"]
+    failing = [c["id"] for c in data["claims"] if c["verdict"] == "fails" and not c["method"]]
     assert set(data["disagreements"]) == set(failing)
     for rows in data["disagreements"].values():
         assert [r["candidate"] for r in rows] == ["controller.period", "environment.damping",
