@@ -8,11 +8,12 @@ The main entry points::
     semidamp.contact_metrics(res)["peak_force_N"]
 """
 
-from .analysis import contact_metrics
+from .analysis import compare_runs, contact_metrics, estimator_metrics
+from .estimation import make_estimator
 from .params import ParameterError, Scenario
 from .scenarios import list_scenarios, load_scenario
 from .sim import SimResult, simulate
 
-__all__ = ["load_scenario", "list_scenarios", "simulate", "contact_metrics", "Scenario",
-           "SimResult", "ParameterError", "__version__"]
+__all__ = ["load_scenario", "list_scenarios", "simulate", "contact_metrics", "estimator_metrics",
+           "compare_runs", "make_estimator", "Scenario", "SimResult", "ParameterError", "__version__"]
 __version__ = "0.1.0"
