@@ -24,6 +24,7 @@ __all__ = [
     "TRAJECTORY_KINDS",
     "EstimatorParams",
     "SensorParams",
+    "ActuatorParams",
     "ESTIMATOR_METHODS",
     "Scenario",
     "SECTIONS",
@@ -358,27 +359,124 @@ class EstimatorParams:
                 raise ParameterError(f"estimator.{name}", v, f"must be an integer >= {low}")
 
 
+_CHANNELS = ("force", "position", "velocity")
+
+
 @dataclass(frozen=True)
 class SensorParams:
-    """Force measurement (the full sensor model arrives with the UR10 loop).
+    """Sensing (see :mod:`semidamp.sensors`). Every default is an ideal sensor.
+
+    For each channel ``force``, ``position`` and ``velocity`` (units N, m, m/s):
+    ``<ch>_period`` [s] (0: every control sample), ``<ch>_noise`` (σ of seeded
+    Gaussian noise), ``<ch>_bias``, ``<ch>_quantization`` (step, 0: none),
+    ``<ch>_delay`` [samples], ``<ch>_cutoff`` [Hz] (first-order low-pass, 0: none) and
+    ``<ch>_dropout`` (probability a sample is lost; the output holds its last value).
 
     Parameters
     ----------
-    force_noise : float
-        σ [N] >= 0 of seeded additive Gaussian noise on every force sample the
-        estimator and a sampled controller read. A continuous-time controller reads
-        the noise-free force. "1 % noise" means σ = 0.01·F_d.
+    velocity_source : str
+        ``"measured"`` or ``"differentiated"`` (backward difference of the measured
+        position, then the velocity channel's filter).
     seed : int
-        Seed of the noise generator (runs are deterministic).
+        Seed of every random draw (runs are deterministic).
+
+    Notes
+    -----
+    Sampled loops read all three channels at every control sample. A continuous-time
+    controller reads the true state; there ``force_noise`` is added to the samples the
+    estimator reads ("1 % noise" means σ = 0.01·F_d), and the other settings are unused.
     """
 
+    force_period: float = 0.0
     force_noise: float = 0.0
+    force_bias: float = 0.0
+    force_quantization: float = 0.0
+    force_delay: int = 0
+    force_cutoff: float = 0.0
+    force_dropout: float = 0.0
+    position_period: float = 0.0
+    position_noise: float = 0.0
+    position_bias: float = 0.0
+    position_quantization: float = 0.0
+    position_delay: int = 0
+    position_cutoff: float = 0.0
+    position_dropout: float = 0.0
+    velocity_period: float = 0.0
+    velocity_noise: float = 0.0
+    velocity_bias: float = 0.0
+    velocity_quantization: float = 0.0
+    velocity_delay: int = 0
+    velocity_cutoff: float = 0.0
+    velocity_dropout: float = 0.0
+    velocity_source: str = "measured"
     seed: int = 0
 
     def __post_init__(self) -> None:
-        _check("sensor", self, "force_noise", low=0.0)
+        for ch in _CHANNELS:
+            for name in ("period", "noise", "quantization", "cutoff"):
+                _check("sensor", self, f"{ch}_{name}", low=0.0)
+            _check("sensor", self, f"{ch}_bias")
+            _check("sensor", self, f"{ch}_dropout", low=0.0)
+            if getattr(self, f"{ch}_dropout") >= 1.0:
+                raise ParameterError(f"sensor.{ch}_dropout", getattr(self, f"{ch}_dropout"), "must be < 1")
+            d = getattr(self, f"{ch}_delay")
+            if isinstance(d, bool) or not isinstance(d, int) or d < 0:
+                raise ParameterError(f"sensor.{ch}_delay", d, "must be a non-negative integer (samples)")
+            per, cut = getattr(self, f"{ch}_period"), getattr(self, f"{ch}_cutoff")
+            if per > 0 and cut > 0 and not cut < 0.5 / per:
+                raise ParameterError(f"sensor.{ch}_cutoff", cut, f"must be below the Nyquist frequency {0.5 / per:g} Hz")
+        if self.velocity_source not in ("measured", "differentiated"):
+            raise ParameterError("sensor.velocity_source", self.velocity_source, "must be measured or differentiated")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ParameterError("sensor.seed", self.seed, "must be a non-negative integer")
+
+    @property
+    def ideal(self) -> bool:
+        """True when every channel returns the truth."""
+        return all(getattr(self, f.name) == 0 for f in fields(self)
+                   if f.name not in ("velocity_source", "seed")) and self.velocity_source == "measured"
+
+
+ACTUATOR_MODES = ("force", "velocity")
+
+
+@dataclass(frozen=True)
+class ActuatorParams:
+    """How the robot executes commands.
+
+    Parameters
+    ----------
+    mode : str
+        ``"force"``: the command F_c drives eq. (1) (the paper's simulations).
+        ``"velocity"``: speed mode of the UR10 (section 5.2): every period
+        v_cmd,k = v_cmd,k−1 + T (F_c,k − F_k) / M with M = ``controller.mass``, and the
+        robot's velocity follows v_cmd (contact forces do not move a position-
+        controlled robot). Needs ``controller.period`` > 0.
+    lag : float
+        First-order lag τ [s] of the velocity response, >= 0 (0: follows exactly).
+    accel_limit : float
+        Largest |v̇| [m/s²], > 0; ``inf`` (default) is off. ur_rtde's ``speedL`` always
+        applies one (0.25 m/s² by default), so a real UR never follows exactly.
+    delay : int
+        Command delay [periods], >= 0.
+    max_speed : float
+        Saturation of |v_cmd| [m/s], > 0; ``inf`` is off.
+    """
+
+    mode: str = "force"
+    lag: float = 0.0
+    accel_limit: float = math.inf
+    delay: int = 0
+    max_speed: float = math.inf
+
+    def __post_init__(self) -> None:
+        if self.mode not in ACTUATOR_MODES:
+            raise ParameterError("actuator.mode", self.mode, f"must be one of {', '.join(ACTUATOR_MODES)}")
+        _check("actuator", self, "lag", low=0.0)
+        _check("actuator", self, "accel_limit", low=0.0, strict=True, allow_inf=True)
+        _check("actuator", self, "max_speed", low=0.0, strict=True, allow_inf=True)
+        if isinstance(self.delay, bool) or not isinstance(self.delay, int) or self.delay < 0:
+            raise ParameterError("actuator.delay", self.delay, "must be a non-negative integer (periods)")
 
 
 def section_fields(cls: type) -> tuple[str, ...]:
@@ -397,7 +495,7 @@ class Scenario:
         Short identifier, e.g. ``"paper-fig5"``.
     description : str
         One line for ``semidamp scenarios``.
-    plant, environment, controller, trajectory, initial, sim, estimator, sensor
+    plant, environment, controller, trajectory, initial, sim, estimator, sensor, actuator
         The parameter sections. ``controller.mass`` of ``None`` is resolved to
         ``plant.mass`` on construction.
     notes : str
@@ -414,12 +512,23 @@ class Scenario:
     sim: SimParams = SimParams()
     estimator: EstimatorParams = EstimatorParams()
     sensor: SensorParams = SensorParams()
+    actuator: ActuatorParams = ActuatorParams()
     notes: str = ""
 
     def __post_init__(self) -> None:
         if self.controller.mass is None:
             from dataclasses import replace
             object.__setattr__(self, "controller", replace(self.controller, mass=self.plant.mass))
+        if self.actuator.mode == "velocity" and self.controller.period == 0:
+            raise ParameterError("actuator.mode", self.actuator.mode, "needs controller.period > 0 (a sampled loop)")
+        T = self.controller.period
+        if T > 0:
+            for ch in _CHANNELS:
+                per = getattr(self.sensor, f"{ch}_period") or T
+                cut = getattr(self.sensor, f"{ch}_cutoff")
+                if cut > 0 and not cut < 0.5 / per:
+                    raise ParameterError(f"sensor.{ch}_cutoff", cut,
+                                         f"must be below the Nyquist frequency {0.5 / per:g} Hz of its samples")
 
     @property
     def x_fd(self) -> float:
@@ -446,4 +555,5 @@ SECTIONS: dict[str, type] = {
     "sim": SimParams,
     "estimator": EstimatorParams,
     "sensor": SensorParams,
+    "actuator": ActuatorParams,
 }

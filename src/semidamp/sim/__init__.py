@@ -7,10 +7,12 @@ from ..control import make_controller
 from ..estimation import estimator_from_params
 from ..params import Scenario
 from ..plant import make_plant
+from ..sensors import make_sensors
 from .common import Learning
 from .continuous import run_continuous
 from .result import Event, Segment, SimResult, assemble
 from .sampled import run_sampled
+from .velocity import run_velocity
 
 __all__ = ["simulate", "SimResult", "Event", "Segment"]
 
@@ -22,7 +24,8 @@ def simulate(scenario: Scenario, *, controller=None, estimator=None) -> SimResul
     ----------
     scenario : Scenario
         ``controller.period == 0`` selects continuous-time control (the paper's
-        simulations); ``> 0`` selects sampled control with a zero-order hold.
+        simulations); ``> 0`` selects sampled control with a zero-order hold, in force
+        mode or, with ``actuator.mode = "velocity"``, the UR10's speed mode.
     controller : Controller, optional
         Use this controller object instead of the scenario's hybrid controller (the
         same objects run on a robot).
@@ -45,9 +48,15 @@ def simulate(scenario: Scenario, *, controller=None, estimator=None) -> SimResul
         ctrl = controller
     ctrl.reset()
     learning = Learning(scenario, est, ctrl)
-    run = run_sampled if scenario.controller.period > 0 else run_continuous
-    segments, events, success, message = run(scenario, ctrl, contact, plant, learning)
+    sensors = make_sensors(scenario.sensor)
+    if scenario.actuator.mode == "velocity":
+        segments, events, success, message = run_velocity(scenario, ctrl, contact, plant, learning, sensors)
+    elif scenario.controller.period > 0:
+        segments, events, success, message = run_sampled(scenario, ctrl, contact, plant, learning, sensors)
+    else:
+        segments, events, success, message = run_continuous(scenario, ctrl, contact, plant, learning)
     res = assemble(segments, events, success, message, scenario.controller.force_desired, scenario)
     res.set_estimates(learning.log, known=(scenario.environment.stiffness, scenario.environment.damping)
                       if est is None else None)
+    res.extras["sensor_dropouts"] = sensors.dropouts
     return res

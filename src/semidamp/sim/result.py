@@ -71,6 +71,9 @@ class Segment:
     mode, damping : ndarray, shape (n,)
         Controller mode and virtual damping b_v [N·s/m] held on each interval
         (sampled control); for continuous control they follow from ``law``.
+    command : ndarray or None
+        F_c [N] held on each interval when the held input ``z[:, 2]`` is not F_c
+        (velocity mode, where it is the velocity reference or the acceleration).
     """
 
     t: np.ndarray
@@ -83,6 +86,7 @@ class Segment:
     law: Law | None = None
     mode: np.ndarray | None = None
     damping: np.ndarray | None = None
+    command: np.ndarray | None = None
 
     @property
     def t0(self) -> float:
@@ -120,6 +124,8 @@ class Segment:
             return force, cmd, bv
         if j is None:
             j = self._interval(t)
+        if self.command is not None:
+            return force, self.command[j], self.damping[j]
         return force, np.asarray(held, dtype=float), self.damping[j]
 
     def sample(self, t) -> dict[str, np.ndarray]:

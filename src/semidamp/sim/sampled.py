@@ -62,12 +62,12 @@ def _tight(step, add, k, n_full, T, x, v, ke, be, c, s0, limit, h):
     return k, x, v, cmd, False
 
 
-def run_sampled(scenario, controller, contact, plant, learning) -> tuple[list[Segment], list[Event], bool, str]:
+def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tuple[list[Segment], list[Event], bool, str]:
     """Simulate sampled control; returns segments, events, success and message.
 
     The estimator (if any) is fed at the control samples in contact once its clock,
-    started at the first contact, is due; every force the controller and the
-    estimator read carries the sensor noise.
+    started at the first contact, is due; the controller and the estimator read the
+    same measurements through the sensor model.
     """
     sim, T = scenario.sim, scenario.controller.period
     t_end, limit = sim.duration, sim.divergence_limit
@@ -137,7 +137,7 @@ def run_sampled(scenario, controller, contact, plant, learning) -> tuple[list[Se
     ke, be = reg.ke, reg.be
     c00, c01, c02, c10, c11, c12 = reg.c
     n_full = int(t_end / T * (1 + 1e-12))      # periods that end before t_end
-    tight = m == 1 and surface_only and learning.estimator is None and learning.sigma == 0.0
+    tight = m == 1 and surface_only and learning.estimator is None and sensors.ideal
     learns = learning.estimator is not None
     if learns and signs[0] > 0:
         learning.start(0.0)
@@ -159,10 +159,11 @@ def run_sampled(scenario, controller, contact, plant, learning) -> tuple[list[Se
         # --- sample at the start of period k; the force is that of the current plant
         # region, so a sample on a located contact instant reads the right limit b_e ẋ
         if not sampled:
-            F = ke * x + be * v + learning.noise()
+            F = ke * x + be * v
+            xm, vm, Fm = (x, v, F) if sensors.ideal else sensors.read(t, x, v, F, T)
             if learns and signs[0] > 0 and learning.due(t):
-                learning.sample(t, x, v, F)
-            u, mode, bv = step(t, Measurement(x, v, F))
+                learning.sample(t, xm, vm, Fm)
+            u, mode, bv = step(t, Measurement(xm, vm, Fm))
             if resample:  # replace the held command of the point recorded at the event
                 rows[-1] = (rows[-1][0], rows[-1][1], rows[-1][2], u, mode, bv)
                 resample = False
