@@ -8,11 +8,20 @@ The main entry points::
     semidamp.contact_metrics(res)["peak_force_N"]
 """
 
-from .analysis import compare_runs, contact_metrics, estimator_metrics
-from .estimation import make_estimator
-from .params import ParameterError, Scenario
-from .scenarios import list_scenarios, load_scenario
-from .sim import SimResult, simulate
+import os as _os
+import sys as _sys
+
+if "numpy" not in _sys.modules:
+    # semidamp's matrices are 2×2 to 5×5: BLAS threads only contend (and spin) on a
+    # busy machine. Respect a value the user set.
+    for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        _os.environ.setdefault(_var, "1")
+
+from .analysis import compare_runs, contact_metrics, estimator_metrics  # noqa: E402
+from .estimation import make_estimator  # noqa: E402
+from .params import ParameterError, Scenario  # noqa: E402
+from .scenarios import list_scenarios, load_scenario  # noqa: E402
+from .sim import SimResult, simulate  # noqa: E402
 
 __all__ = ["load_scenario", "list_scenarios", "simulate", "contact_metrics", "estimator_metrics",
            "compare_runs", "make_estimator", "Scenario", "SimResult", "ParameterError", "__version__"]

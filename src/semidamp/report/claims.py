@@ -33,6 +33,11 @@ class Claim:
         ``{"scenario", "metric", "factor"}``: the target is factor × that metric.
     per_method : bool
         Evaluate once per learning method (``estimator.method``) of the scenario.
+    rtol : float
+        Tolerance relative to the target, added to ``tolerance``.
+    variants : list of str
+        Scenario-name suffixes to evaluate the claim on as well (e.g. ``["-real"]``);
+        the suffix applies to the claim's and the reference's scenario.
     """
 
     id: str
@@ -45,6 +50,8 @@ class Claim:
     tolerance: float = 0.0
     reference: dict | None = None
     per_method: bool = False
+    rtol: float = 0.0
+    variants: tuple = ()
 
     def __post_init__(self) -> None:
         if self.comparator not in COMPARATORS:
@@ -69,7 +76,7 @@ class Claim:
         """Whether a measured value satisfies the claim against a target."""
         if measured is None or target is None or not math.isfinite(measured):
             return False
-        tol = self.tolerance
+        tol = self.tolerance + self.rtol * abs(target)
         return {
             "approx": abs(measured - target) <= tol,
             "eq": abs(measured - target) <= tol,
@@ -89,9 +96,18 @@ class Claim:
 
 
 def load_claims() -> list[Claim]:
-    """The claim records shipped with semidamp."""
+    """The claim records shipped with semidamp (variants expanded into their own records)."""
     text = resources.files(__package__).joinpath("claims.toml").read_text()
-    return [Claim(**rec) for rec in tomllib.loads(text)["claim"]]
+    out = []
+    for rec in tomllib.loads(text)["claim"]:
+        variants = tuple(rec.pop("variants", ()))
+        out.append(Claim(**rec))
+        for suf in variants:
+            r = dict(rec, id=rec["id"] + suf, scenario=rec["scenario"] + suf)
+            if r.get("reference"):
+                r["reference"] = dict(r["reference"], scenario=r["reference"]["scenario"] + suf)
+            out.append(Claim(**r))
+    return out
 
 
 def verdict(claim: Claim, metrics: dict[str, dict[str, Any]], *, method: str | None = None) -> dict[str, Any]:

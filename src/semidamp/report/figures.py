@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["plot_run", "plot_paper_figure", "plot_comparison", "plot_sweep", "plot_estimates", "plot_learning"]
+__all__ = ["plot_run", "plot_paper_figure", "plot_comparison", "plot_sweep", "plot_estimates", "plot_learning", "plot_cases"]
 
 
 def _contact_window(result) -> tuple[float, float] | None:
@@ -169,6 +169,30 @@ def plot_learning(series: dict, path, *, title: str, ylabel: str, truth: float |
     ax.set_xlabel("t [s]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_cases(results: dict, path, *, title: str) -> None:
+    """Position and force of several runs over their whole duration (figs. 10, 13)."""
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for label, r in results.items():
+        axes[0].plot(r.t, r.x * 1e3, lw=1, label=label + ("" if r.success else " (failed)"))
+        axes[1].plot(r.t, r.force, lw=1, label=label)
+    fd = next(iter(results.values())).force_desired
+    axes[1].axhline(fd, color="k", ls=":", lw=0.8, label="F_d")
+    top = max(float(np.nanmax(r.force)) for r in results.values())
+    if top > 20 * fd:
+        axes[1].set_ylim(-0.5 * fd, 6 * fd)
+        axes[1].set_title(f"force clipped at {6 * fd:g} N (peak {top:.3g} N)", fontsize=8)
+    axes[0].set_ylabel("x [mm]")
+    axes[1].set_ylabel("F_e [N]")
+    axes[1].set_xlabel("t [s]")
+    for a in axes:
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7)
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

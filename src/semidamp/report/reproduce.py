@@ -12,6 +12,7 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import math
+import time
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +26,7 @@ from ..jsonutil import jsonable
 from ..scenarios import load_scenario
 from ..sim import simulate
 from .claims import Claim, load_claims, verdict
-from .figures import plot_comparison, plot_estimates, plot_learning, plot_paper_figure, plot_sweep
+from .figures import plot_cases, plot_comparison, plot_estimates, plot_learning, plot_paper_figure, plot_sweep
 
 __all__ = ["reproduce", "CANDIDATES", "LAMBDA_SWEEP", "PAPER_FIGURES"]
 
@@ -44,6 +45,20 @@ CANDIDATES = (
 #: The learning scenario of figs. 6–8.
 LEARNING_SCENARIO = "paper-fig8-learning"
 
+#: The UR10 cases of section 5.2 (each also as "<name>-real").
+UR10_CASES = ("ur10-balloon-bf50", "ur10-balloon-bf500", "ur10-balloon-semiactive",
+              "ur10-plate-bf1800", "ur10-plate-semiactive")
+#: Environment stiffness values [N/m] swept per UR10 environment.
+UR10_KE = {"balloon": (250.0, 500.0, 1000.0, 2000.0, 4000.0, 8000.0, 16000.0),
+           "plate": (1e3, 3e3, 1e4, 3e4, 1e5, 3e5)}
+#: One ingredient of the realistic variants at a time, added to the ideal case.
+ABLATION = (("100 Hz force sensor, σ 0.1 N, 15 Hz filter; x, ẋ noise",
+             {"sensor.force_period": 0.01, "sensor.force_noise": 0.1, "sensor.force_cutoff": 15.0,
+              "sensor.position_noise": 1e-5, "sensor.velocity_noise": 1e-4, "sensor.seed": 1}),
+            ("8 ms velocity lag", {"actuator.lag": 0.008}),
+            ("1 period command delay", {"actuator.delay": 1}),
+            ("accel limit 0.25 m/s² (speedL default)", {"actuator.accel_limit": 0.25}))
+
 #: λ values [N·s/m²] of the fig. 8 sweep.
 LAMBDA_SWEEP = (0.0, 1e4, 3e4, 1e5, 3e5, 8.99e5, 2e6, 5e6)
 
@@ -56,6 +71,7 @@ class _Runner:
 
     def __init__(self, progress: bool) -> None:
         self.cache: dict[tuple, dict[str, Any]] = {}
+        self.timing: dict[tuple, tuple[float, float]] = {}
         self.results: dict[tuple, Any] = {}
         self.bar = tqdm(total=0, desc="reproduce", unit="run", disable=not progress, leave=False)
 
@@ -70,7 +86,9 @@ class _Runner:
         key = (name, overrides)
         if key not in self.cache:
             self.bar.set_postfix_str(f"{name} {' '.join(f'{k}={v}' for k, v in overrides)}"[:60])
+            t0 = time.perf_counter()
             res = simulate(load_scenario(name, dict(overrides)))
+            t1 = time.perf_counter()
             m = contact_metrics(res)
             for k, v in estimator_metrics(res).items():
                 m[k if k.startswith("x_fd") else f"estimator_{k}"] = v
@@ -78,6 +96,7 @@ class _Runner:
                 m["force_rms_vs_known_N"] = compare_runs(res, known, key="force")["rms"]
                 m["position_rms_vs_known_m"] = compare_runs(res, known, key="x")["rms"]
             m["success"], m["message"] = res.success, res.message
+            self.timing[key] = (t1 - t0, time.perf_counter() - t1)
             self.cache[key] = m
             if not overrides or keep:
                 self.results[key] = res
@@ -144,14 +163,26 @@ def reproduce(out: Path | str, *, progress: bool = True) -> dict[str, Any]:
         learn = {m: runner.metrics(LEARNING_SCENARIO, (("estimator.method", m),), keep=True, known=known)
                  for m in LEARNING_METHODS}
         core = [c for c in claims if not c.per_method]
+        needed = sorted(({s for c in core for s in c.scenarios()}
+                         | set(UR10_CASES) | {c + "-real" for c in UR10_CASES}) - set(base))
+        runner.plan(len(needed))
+        for name in needed:
+            base[name] = runner.metrics(name)
         verdicts = [verdict(c, base) for c in core]
-        failing = [c for c, v in zip(core, verdicts) if v["verdict"] == "fails"]
+        # the candidate explanations concern the paper's simulations (figs. 4, 5, 8)
+        failing = [c for c, v in zip(core, verdicts)
+                   if v["verdict"] == "fails" and c.scenarios() <= set(PAPER_FIGURES)]
         learn_verdicts = [verdict(c, {c.scenario: learn[m]}, method=m)
                           for c in claims if c.per_method for m in LEARNING_METHODS]
         per_scenario_runs = {s for c in failing for s in c.scenarios()}
         runner.plan(len(per_scenario_runs) * sum(len(v) for _, _, v in CANDIDATES) + len(LAMBDA_SWEEP))
         sweeps = {c.id: _claim_sweeps(c, runner) for c in failing}
         lam = [runner.metrics("paper-fig8", (("controller.lam", v),)) for v in LAMBDA_SWEEP]
+        runner.plan(sum(len(UR10_KE[c.split("-")[1]]) for c in UR10_CASES)
+                    + len(UR10_CASES) * len(ABLATION))
+        ke_sweep = {c: [runner.metrics(c, (("environment.stiffness", k),)) for k in UR10_KE[c.split("-")[1]]]
+                    for c in UR10_CASES}
+        ablation = {c: [runner.metrics(c, tuple(ov.items())) for _, ov in ABLATION] for c in UR10_CASES}
     finally:
         runner.close()
 
@@ -196,6 +227,24 @@ def reproduce(out: Path | str, *, progress: bool = True) -> dict[str, Any]:
     plot_comparison({"known environment (paper-fig8)": known, f"learned: {default}": lres[default],
                      "learned: bfgs (paper's Algorithm 1)": lres["bfgs"]}, out / "fig8_learning.png",
                     title="Fig. 8 analogue: known vs learned environment")
+    # ---- UR10 figures (figs. 10, 11, 13, 14 analogues), ideal and realistic ----
+    for suf, label in (("", "ideal sensor and actuator"), ("-real", "realistic sensor and actuator")):
+        res = {c: runner.results[(c + suf, ())] for c in UR10_CASES}
+        sc = {c: r.scenario.controller for c, r in res.items()}
+        lab = {c: f"λ = {sc[c].lam:g}, b_f = {sc[c].bf:g}" for c in res}
+        plot_cases({lab[c]: res[c] for c in UR10_CASES[:3]}, out / f"fig10_balloon{suf}.png",
+                   title=f"Fig. 10 analogue: balloon, F_d = 10 N ({label})")
+        plot_cases({lab[c]: res[c] for c in UR10_CASES[3:]}, out / f"fig13_plate{suf}.png",
+                   title=f"Fig. 13 analogue: aluminium plate, F_d = 50 N ({label})")
+        for c, fig, fn in (("ur10-balloon-semiactive", "Fig. 11", "fig11_balloon_learning"),
+                           ("ur10-plate-semiactive", "Fig. 14", "fig14_plate_learning")):
+            r = res[c]
+            ke = r.scenario.environment.stiffness
+            plot_learning({"k̂ [N/m]": (r.est_t, r.est_k)}, out / f"{fn}{suf}_k.png",
+                          title=f"{fig} analogue: learned k_e ({c}{suf})", ylabel="k̂ [N/m]", truth=ke)
+            plot_learning({"x_fd [m]": (r.est_t, r.est_x_fd)}, out / f"{fn}{suf}_xfd.png",
+                          title=f"{fig} analogue: x_fd ({c}{suf})", ylabel="x_fd [m]",
+                          truth=r.force_desired / ke, logy=True)
     summary = {
         "semidamp_version": __version__,
         "generated": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
@@ -205,10 +254,26 @@ def reproduce(out: Path | str, *, progress: bool = True) -> dict[str, Any]:
         "disagreements": sweeps,
         "lambda_sweep": [{"lam": v, **{k: r[k] for k in SWEEP_METRICS}, "success": r["success"]}
                          for v, r in zip(LAMBDA_SWEEP, lam)],
+        "ur10": {
+            "cases": {c: {"ideal": base[c], "real": base[c + "-real"]} for c in UR10_CASES},
+            "ke_sweep": {c: [{"k_e": k, "converges": _converges(m), **{x: m[x] for x in UR10_KEYS}}
+                             for k, m in zip(UR10_KE[c.split("-")[1]], ke_sweep[c])] for c in UR10_CASES},
+            "ablation": {c: [{"ingredient": lab, "converges": _converges(m), **{x: m[x] for x in UR10_KEYS}}
+                             for (lab, _), m in zip(ABLATION, ablation[c])] for c in UR10_CASES},
+        },
     }
     (out / "metrics.json").write_text(json.dumps(jsonable(summary), indent=2))
     (out / "report.md").write_text(_markdown(summary, figs, results))
     return summary
+
+
+CMP = {"approx": "≈", "eq": "=", "le": "≤", "ge": "≥", "lt": "<", "gt": ">"}
+UR10_KEYS = ("peak_force_N", "settling_time_s", "contact_losses", "final_force_N", "success")
+
+
+def _converges(m: dict[str, Any]) -> bool:
+    """A UR10 run converges when it completes and its force settles in the 2 % band."""
+    return bool(m["success"] and m["settling_time_s"] is not None)
 
 
 def _markdown(summary: dict[str, Any], figs: dict[str, str], results: dict[str, Any]) -> str:
@@ -235,13 +300,15 @@ def _markdown(summary: dict[str, Any], figs: dict[str, str], results: dict[str, 
     keys = ("first_contact_s", "impact_velocity_mps", "peak_force_N", "post_impact_peak_N",
             "max_penetration_m", "settling_time_s", "settled_at_s", "contact_losses", "airborne_s",
             "final_force_N", "rms_force_error_N", "energy_J")
-    names = list(summary["scenarios"])
+    names = [n for n in summary["scenarios"] if n in PAPER_FIGURES]
     w("| metric | " + " | ".join(names) + " |")
     w("|---|" + "---|" * len(names))
     for k in keys:
         w(f"| `{k}` | " + " | ".join(_fmt(summary["scenarios"][n][k]) for n in names) + " |")
     w("")
     for name in names:
+        if name not in PAPER_FIGURES:
+            continue
         fig = PAPER_FIGURES[name][0]
         w(f"### {fig} analogue: `{name}`")
         w("")
@@ -256,13 +323,13 @@ def _markdown(summary: dict[str, Any], figs: dict[str, str], results: dict[str, 
     w("")
     w("| claim | paper says | metric | target | measured | verdict |")
     w("|---|---|---|---|---|---|")
-    for v in [c for c in summary["claims"] if not c.get("method")]:
-        cmp = {"approx": "≈", "eq": "=", "le": "≤", "ge": "≥", "lt": "<", "gt": ">"}[v["comparator"]]
+    for v in [c for c in summary["claims"] if not c.get("method") and not c["scenario"].startswith("ur10")]:
+        cmp = CMP[v["comparator"]]
         tol = f" ± {_fmt(v['tolerance'])}" if v["comparator"] in ("approx", "eq") and v["tolerance"] else ""
         w(f"| {v['id']} | {v['text']} | `{v['scenario']}`: `{v['metric']}` | {cmp} {_fmt(v['target'])}{tol} "
           f"| {_fmt(v['measured'])} | **{v['verdict']}** |")
     w("")
-    core = [c for c in summary["claims"] if not c.get("method")]
+    core = [c for c in summary["claims"] if not c.get("method") and not c["scenario"].startswith("ur10")]
     n_fail = sum(v["verdict"] == "fails" for v in core)
     w(f"{len(core) - n_fail} of {len(core)} claims about figs. 4, 5 and 8 hold in the faithful simulation "
       "(the learning claims follow below, per method).")
@@ -337,6 +404,62 @@ def _markdown(summary: dict[str, Any], figs: dict[str, str], results: dict[str, 
     for v in summary["claims"]:
         if v.get("method"):
             w(f"| {v['text']} | {v['method']} | {_fmt(v['measured'])} | ≤ {_fmt(v['target'])} | **{v['verdict']}** |")
+    w("")
+    U = summary["ur10"]
+    w("## UR10 experiments in simulation (section 5.2, figs. 10–14)")
+    w("")
+    w("Speed mode at T = 0.01 s: v_cmd,k = v_cmd,k−1 + T·(F_c,k − F_k)/M with M = 10, k_p1 = 1000, "
+      "k_d = 10, k_p2 = 10, approach at 0.03 m/s from 1 cm before the surface, learner z₀ = [50, 0]. "
+      "The paper gives no k_e or b_e; the scenario files argue them (balloon k_e = 2000 N/m, "
+      "b_e = 1 N·s/m; plate as seen through sensor and tool k_e = 1e5 N/m, b_e = 30 N·s/m). The "
+      "`-real` variants add a 100 Hz force sensor (σ 0.1 N, 15 Hz low-pass), position and velocity "
+      "noise, an 8 ms velocity lag, one period of command delay and speedL's default 0.25 m/s² "
+      "acceleration limit.")
+    w("")
+    keys = ("peak_force_N", "post_impact_peak_N", "settling_time_s", "contact_losses", "final_force_N",
+            "estimator_converged_s", "success")
+    w("| case | variant | " + " | ".join(f"`{k}`" for k in keys) + " |")
+    w("|---|---|" + "---|" * len(keys))
+    for c, d in U["cases"].items():
+        for var in ("ideal", "real"):
+            w(f"| {c} | {var} | " + " | ".join(_fmt(d[var][k]) for k in keys) + " |")
+    w("")
+    for suf in ("", "-real"):
+        for fn in (f"fig10_balloon{suf}.png", f"fig11_balloon_learning{suf}_k.png",
+                   f"fig11_balloon_learning{suf}_xfd.png", f"fig13_plate{suf}.png",
+                   f"fig14_plate_learning{suf}_k.png", f"fig14_plate_learning{suf}_xfd.png"):
+            w(f"![{fn}]({fn})")
+            w("")
+    w("### Claims of section 5.2")
+    w("")
+    w("| claim | scenario | metric | target | measured | verdict |")
+    w("|---|---|---|---|---|---|")
+    for v in summary["claims"]:
+        if v["scenario"].startswith("ur10"):
+            w(f"| {v['text']} | `{v['scenario']}` | `{v['metric']}` | {CMP[v['comparator']]} {_fmt(v['target'])} "
+              f"| {_fmt(v['measured'])} | **{v['verdict']}** |")
+    w("")
+    w("### How the results change with k_e (ideal variants)")
+    w("")
+    w("A case converges when the run completes and the force settles in the ±2 % band.")
+    w("")
+    for c, rows in U["ke_sweep"].items():
+        ok = [r["k_e"] for r in rows if r["converges"]]
+        span = f"converges for k_e in {{{', '.join(_fmt(k) for k in ok)}}} N/m" if ok else "converges for none"
+        w(f"- **{c}**: {span}; " + "; ".join(
+            f"{_fmt(r['k_e'])} → {'settles in ' + _fmt(r['settling_time_s']) + ' s' if r['converges'] else 'does not converge'}"
+            f" (peak {_fmt(r['peak_force_N'])} N)" for r in rows))
+    w("")
+    w("### Which ingredient of the realistic variant matters")
+    w("")
+    w("Each ingredient alone, added to the ideal case:")
+    w("")
+    w("| case | " + " | ".join(lab for lab, _ in ABLATION) + " |")
+    w("|---|" + "---|" * len(ABLATION))
+    for c, rows in U["ablation"].items():
+        w(f"| {c} | " + " | ".join(
+            (f"settles in {_fmt(r['settling_time_s'])} s" if r["converges"] else "no convergence")
+            + f", peak {_fmt(r['peak_force_N'])} N" for r in rows) + " |")
     w("")
     w("## λ sweep (paper-fig8, b_f = 1)")
     w("")

@@ -74,6 +74,9 @@ class Segment:
     command : ndarray or None
         F_c [N] held on each interval when the held input ``z[:, 2]`` is not F_c
         (velocity mode, where it is the velocity reference or the acceleration).
+    propagator : callable or None
+        Closed form ``propagator(z, dt) -> z`` (vectorised over rows) equal to
+        ``expm(A dt) z``, used instead of the matrix exponential when given.
     """
 
     t: np.ndarray
@@ -87,6 +90,7 @@ class Segment:
     mode: np.ndarray | None = None
     damping: np.ndarray | None = None
     command: np.ndarray | None = None
+    propagator: object | None = None
 
     @property
     def t0(self) -> float:
@@ -108,6 +112,9 @@ class Segment:
             y = np.asarray(self.sol(t)).reshape(2, -1)
             return y[0], y[1], np.full(t.shape, np.nan)
         j = self._interval(t)
+        if self.propagator is not None:
+            zs = self.propagator(self.z[j], t - self.t[j])
+            return zs[:, 0], zs[:, 1], (zs[:, 2] if self.law is None else np.full(t.shape, np.nan))
         zs = np.empty((len(t), self.z.shape[1]))
         for i, (ti, ji) in enumerate(zip(t, j)):
             zs[i] = expm(self.A * (ti - self.t[ji])) @ self.z[ji]
@@ -151,7 +158,7 @@ class Segment:
         frac = np.tile(nodes, len(dt))
         tn = self.t[j] + frac * dt[j]
         wn = np.tile(weights, len(dt)) * dt[j]
-        if self.A is None:
+        if self.A is None or self.propagator is not None:
             x, v, held = self.state(tn)
         else:
             zs = np.empty((len(tn), self.z.shape[1]))

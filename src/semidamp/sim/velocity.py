@@ -25,7 +25,6 @@ import numpy as np
 from ..control.base import Measurement
 from .common import GuardSet, event_record, snap
 from .events import find_first_crossing
-from .linear import expm
 from .result import Event, Segment
 
 __all__ = ["run_velocity", "velocity_pieces"]
@@ -36,6 +35,26 @@ _ACCEL = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0]])   # ẋ =
 
 def _lag(tau: float) -> np.ndarray:
     return np.array([[0.0, 1.0, 0.0], [0.0, -1.0 / tau, 1.0 / tau], [0.0, 0.0, 0.0]])
+
+
+def closed_form(kind: str, lag: float):
+    """Vectorised exact propagator ``f(z, dt)`` of one kind of piece (z rows [x, ẋ, w])."""
+    if kind == "const":
+        def f(z, dt):
+            z = np.atleast_2d(z)
+            return np.column_stack([z[:, 0] + z[:, 1] * dt, z[:, 1], z[:, 2]])
+    elif kind == "accel":
+        def f(z, dt):
+            z = np.atleast_2d(z)
+            return np.column_stack([z[:, 0] + z[:, 1] * dt + 0.5 * z[:, 2] * dt * dt,
+                                    z[:, 1] + z[:, 2] * dt, z[:, 2]])
+    else:
+        def f(z, dt):
+            z = np.atleast_2d(z)
+            e = np.exp(-np.asarray(dt) / lag)
+            gap = z[:, 1] - z[:, 2]
+            return np.column_stack([z[:, 0] + z[:, 2] * dt + gap * lag * (1.0 - e), z[:, 2] + gap * e, z[:, 2]])
+    return f
 
 
 def velocity_pieces(v: float, v_ref: float, lag: float, accel_limit: float, dt: float):
@@ -75,6 +94,7 @@ def run_velocity(scenario, controller, contact, plant, learning, sensors) -> tup
     events: list[Event] = []
     rows: list[tuple] = []                      # (t, x, v, w, mode, b_v, F_c)
     seg_A = [None]
+    seg_kind = ["const"]
     u = mode = bv = 0.0
 
     def close():
@@ -84,15 +104,16 @@ def run_velocity(scenario, controller, contact, plant, learning, sensors) -> tup
         ke, be = contact.piece(gs.split(signs)[0])
         segments.append(Segment(t=a[:, 0].copy(), z=a[:, 1:4].copy(), ke=ke, be=be, contact=signs[0] > 0,
                                 A=seg_A[0], law=None, mode=a[:, 4].astype(int), damping=a[:, 5].copy(),
-                                command=a[:, 6].copy()))
+                                command=a[:, 6].copy(), propagator=closed_form(seg_kind[0], act.lag)))
 
-    def add(t, x, v, w, A):
+    def add(t, x, v, w, A, kind):
         if seg_A[0] is not None and A is not seg_A[0] and not np.array_equal(A, seg_A[0]):
             # the dynamics change: end the segment here and start a new one at this point
             rows.append((t, x, v, rows[-1][3] if rows else w, mode, bv, u))
             close()
             rows.clear()
         seg_A[0] = A
+        seg_kind[0] = kind
         rows.append((t, x, v, w, mode, bv, u))
 
     n_periods = math.ceil(t_end / T - 1e-9)
@@ -114,15 +135,16 @@ def run_velocity(scenario, controller, contact, plant, learning, sensors) -> tup
         tc = t
         for kind, A, w, d in velocity_pieces(v, v_ref, act.lag, act.accel_limit, t_next - t):
             t1 = tc + d
-            add(tc, x, v, w, A)
+            add(tc, x, v, w, A, kind)
+            prop = closed_form(kind, act.lag)
             while True:
                 z0 = np.array([x, v, w])
-                z1 = expm(A * (t1 - tc)) @ z0
+                z1 = prop(z0, t1 - tc)[0]
                 x1, v1 = float(z1[0]), float(z1[1])
                 ta, A_, zz0 = tc, A, z0
 
-                def evaluate(tt, A=A_, z0=zz0, ta=ta):
-                    zz = expm(A * (tt - ta)) @ z0
+                def evaluate(tt, A=A_, z0=zz0, ta=ta, prop=prop):
+                    zz = prop(z0, tt - ta)[0]
                     return zz[0], zz[1], float(A[1] @ zz)
                 acc = [float(A[1] @ z0), float(A[1] @ z1)]
                 hit = find_first_crossing(np.array([tc, t1]), np.array([x, x1]), np.array([v, v1]),
@@ -131,7 +153,7 @@ def run_velocity(scenario, controller, contact, plant, learning, sensors) -> tup
                     x, v, tc = x1, v1, t1
                     break
                 te, gi = hit
-                ze = expm(A * (te - tc)) @ z0
+                ze = prop(z0, te - tc)[0]
                 g = guards[gi]
                 xe, ve = float(ze[0]), float(ze[1])
                 residual = g.value(xe, ve)
