@@ -39,7 +39,14 @@ def test_reproduce_writes_report_figures_and_metrics(report):
         assert (out / fig).stat().st_size > 10_000
         assert fig in text
     data = json.loads((out / "metrics.json").read_text())
-    assert set(data["scenarios"]) == {"paper-fig4", "paper-fig5", "paper-fig8"}
+    assert {"paper-fig4", "paper-fig5", "paper-fig8"} <= set(data["scenarios"])
+    from semidamp.report.reproduce import UR10_CASES
+    assert set(data["ur10"]["ke_sweep"]) == set(UR10_CASES) == set(data["ur10"]["ablation"])
+    for c in UR10_CASES:
+        assert {"ideal", "real"} == set(data["ur10"]["cases"][c])
+    for fig in ("fig10_balloon.png", "fig13_plate.png", "fig10_balloon-real.png", "fig13_plate-real.png",
+                "fig11_balloon_learning_k.png", "fig14_plate_learning-real_xfd.png"):
+        assert (out / fig).stat().st_size > 10_000 and fig in text
     from semidamp.estimation import LEARNING_METHODS
     claims = load_claims()
     n_expected = sum(len(LEARNING_METHODS) if c.per_method else 1 for c in claims)

@@ -1,0 +1,87 @@
+"""The sensor model: statistics measured on long seeded runs."""
+
+import math
+
+import numpy as np
+import pytest
+
+from semidamp.sensors import Channel, SensorSuite, filter_alpha
+
+TS = 0.01
+
+
+def run_channel(ch, signal, ts=TS):
+    return np.array([ch.read(k * ts, float(u), ts) for k, u in enumerate(signal)])
+
+
+def test_noise_sigma_and_bias_as_set():
+    ch = Channel(noise=0.1, bias=0.3, rng=np.random.default_rng(1))
+    y = run_channel(ch, np.full(100_000, 5.0))
+    assert np.mean(y) - 5.0 == pytest.approx(0.3, abs=4 * 0.1 / math.sqrt(1e5))
+    assert np.std(y) == pytest.approx(0.1, rel=0.02)
+
+
+def test_quantization_steps():
+    ch = Channel(quantization=0.05)
+    y = run_channel(ch, np.linspace(-1, 1, 1001))
+    np.testing.assert_allclose(y / 0.05, np.round(y / 0.05), atol=1e-9)
+    assert np.max(np.abs(y - np.linspace(-1, 1, 1001))) <= 0.025 + 1e-12
+
+
+@pytest.mark.parametrize("fc", [2.0, 15.0, 30.0])
+def test_filter_minus_3db_point_at_cutoff(fc):
+    """Measured gain of sinusoids; the −3 dB crossing is interpolated between frequencies."""
+    freqs = np.linspace(0.5 * fc, 1.5 * fc, 41)
+    gains = []
+    for f in freqs:
+        ch = Channel(cutoff=fc)
+        n = 4000
+        u = np.sin(2 * np.pi * f * TS * np.arange(n))
+        y = run_channel(ch, u)[n // 2:]
+        gains.append(np.sqrt(2) * np.std(y))
+    gains = np.array(gains)
+    i = np.flatnonzero(gains < 1 / np.sqrt(2))[0]
+    f3 = np.interp(1 / np.sqrt(2), [gains[i], gains[i - 1]], [freqs[i], freqs[i - 1]])
+    assert f3 == pytest.approx(fc, rel=0.05)
+
+
+def test_filter_rejects_cutoff_above_nyquist():
+    with pytest.raises(ValueError, match="Nyquist"):
+        filter_alpha(60.0, TS)
+
+
+def test_delay_found_by_cross_correlation():
+    rng = np.random.default_rng(2)
+    u = rng.normal(size=5000)
+    y = run_channel(Channel(delay=3), u)
+    lags = np.arange(-10, 11)
+    xc = [np.dot(u[10:-10], np.roll(y, -L)[10:-10]) for L in lags]
+    assert lags[int(np.argmax(xc))] == 3
+
+
+def test_sampling_period_holds_between_samples():
+    ch = Channel(period=0.01)
+    t = np.arange(0, 0.1, 0.001)
+    y = np.array([ch.read(tt, tt, 0.001) for tt in t])
+    assert ch.samples == 10
+    np.testing.assert_allclose(y, np.floor(t / 0.01 + 1e-9) * 0.01, atol=1e-12)
+
+
+def test_dropouts_counted_and_held():
+    p = 0.1
+    ch = Channel(dropout=p, rng=np.random.default_rng(3))
+    u = np.arange(20_000, dtype=float)
+    y = run_channel(ch, u)
+    n = len(u) - 1
+    assert abs(ch.dropouts - p * n) <= 4 * math.sqrt(n * p * (1 - p))
+    held = np.flatnonzero(y != u)
+    assert len(held) == ch.dropouts            # a dropped sample holds the last output
+    assert np.all(y[held] == y[held - 1])
+
+
+def test_differentiated_velocity():
+    suite = SensorSuite(Channel(), Channel(), Channel(cutoff=10.0), velocity_source="differentiated")
+    t = np.arange(0, 2, TS)
+    vs = [suite.read(tt, 0.5 * tt * tt, tt, 0.0, TS)[1] for tt in t]   # x = t²/2, ẋ = t
+    assert vs[-1] == pytest.approx(t[-1], abs=0.05)
+    assert not suite.ideal
