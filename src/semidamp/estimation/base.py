@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple, Protocol, runtime_checkable
 
-__all__ = ["Estimate", "Estimator", "valid_sample"]
+__all__ = ["Estimate", "Estimator", "EstimatorBase", "valid_sample"]
 
 
 class Estimate(NamedTuple):
@@ -59,3 +59,18 @@ def valid_sample(x: float, xdot: float, force: float) -> bool:
     """True when all three values are finite and the regressor [x, ẋ] is not zero."""
     return (math.isfinite(x) and math.isfinite(xdot) and math.isfinite(force)
             and x * x + xdot * xdot > TINY)
+
+
+class EstimatorBase:
+    """Shared bookkeeping: the current :class:`Estimate` and its property."""
+
+    _est: Estimate
+
+    @property
+    def estimate(self) -> Estimate:
+        """The current estimate."""
+        return self._est
+
+    def _publish(self, k: float, b: float, converged: bool) -> Estimate:
+        self._est = Estimate(k, b, converged, self._est.n_updates + 1)
+        return self._est

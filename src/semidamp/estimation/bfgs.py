@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 
-from .base import Estimate, valid_sample
+from .base import Estimate, EstimatorBase, valid_sample
 from .linesearch import wolfe_step
 
 __all__ = ["BFGSEstimator", "bfgs_minimize"]
@@ -101,7 +101,7 @@ def bfgs_minimize(z, H, A, c, *, delta1: float, delta2: float, eps: float, n_max
     return (k, b), (h11, h12, h22), converged, it
 
 
-class BFGSEstimator:
+class BFGSEstimator(EstimatorBase):
     """Online impedance learning by Algorithm 1 (see the module docstring).
 
     Parameters
@@ -142,11 +142,6 @@ class BFGSEstimator:
         self.c = (0.0, 0.0)
         self._est = Estimate(self.k0, self.b0, False, 0)
         self.iterations = 0
-
-    @property
-    def estimate(self) -> Estimate:
-        """The current estimate."""
-        return self._est
 
     def update(self, x: float, xdot: float, force: float) -> Estimate:
         """Run Algorithm 1 on this sample (a degenerate sample is skipped)."""

@@ -14,13 +14,13 @@ from __future__ import annotations
 import math
 from collections import deque
 
-from .base import Estimate, valid_sample
+from .base import Estimate, EstimatorBase, valid_sample
 from .linesearch import wolfe_step
 
 __all__ = ["LBFGSEstimator"]
 
 
-class LBFGSEstimator:
+class LBFGSEstimator(EstimatorBase):
     """Sliding-window L-BFGS.
 
     Parameters
@@ -59,11 +59,6 @@ class LBFGSEstimator:
         self._since_refresh = 0
         self._est = Estimate(self.k0, self.b0, False, 0)
         self.iterations = 0
-
-    @property
-    def estimate(self) -> Estimate:
-        """The current estimate."""
-        return self._est
 
     def _add(self, row, sign):
         for i, v in enumerate(row):

@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import math
 
-from .base import Estimate, valid_sample
+from .base import Estimate, EstimatorBase, valid_sample
 
 __all__ = ["RLSEstimator", "LSEstimator"]
 
 
-class RLSEstimator:
+class RLSEstimator(EstimatorBase):
     """Recursive least squares with exponential forgetting, made numerically safe.
 
     Update (Åström & Wittenmark, *Adaptive Control*, 2nd ed., §2.2):
@@ -54,11 +54,6 @@ class RLSEstimator:
         self.P = (self.p0[0], 0.0, self.p0[1])
         self._est = Estimate(self.k0, self.b0, False, 0)
 
-    @property
-    def estimate(self) -> Estimate:
-        """The current estimate."""
-        return self._est
-
     def update(self, x: float, xdot: float, force: float) -> Estimate:
         """One RLS step (a degenerate sample is skipped)."""
         if not valid_sample(x, xdot, force):
@@ -86,7 +81,7 @@ class RLSEstimator:
         return self._est
 
 
-class LSEstimator:
+class LSEstimator(EstimatorBase):
     """Least squares over all samples from accumulated normal equations (O(1) per update).
 
     z = (P₀⁻¹ + Σφφᵀ)⁻¹ (P₀⁻¹ z₀ + ΣφF): the offline reference, and RLS with λ = 1 in
@@ -109,11 +104,6 @@ class LSEstimator:
         """Forget all samples."""
         self.S = [0.0] * 5      # Σx², Σxẋ, Σẋ², ΣFx, ΣFẋ
         self._est = Estimate(self.k0, self.b0, False, 0)
-
-    @property
-    def estimate(self) -> Estimate:
-        """The current estimate."""
-        return self._est
 
     def update(self, x: float, xdot: float, force: float) -> Estimate:
         """Add one sample and solve the 2×2 normal equations."""

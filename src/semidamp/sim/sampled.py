@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from ..control.base import Measurement
-from .common import GuardSet, event_record, snap
+from .common import GuardSet, cross
 from .events import find_first_crossing
 from .linear import expm, held_input_matrix, spectral_radius2
 from .result import Event, Segment
@@ -98,10 +98,10 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
     rows: list[tuple] = []          # (t, x, ẋ, u, mode, b_v) of the open segment
     u, mode, bv = 0.0, 0, 0.0
 
-    def close_segment():
+    def close_segment(contact=None):
         a = np.array(rows, dtype=float).reshape(-1, 6)
         segments.append(Segment(t=a[:, 0].copy(), z=a[:, 1:4].copy(), ke=reg.ke, be=reg.be,
-                                contact=signs[0] > 0, A=reg.A, law=None, mode=a[:, 4].astype(int),
+                                contact=signs[0] > 0 if contact is None else contact, A=reg.A, law=None, mode=a[:, 4].astype(int),
                                 damping=a[:, 5].copy()))
 
     add = rows.append
@@ -212,20 +212,15 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
                 continue
             te, gi = hit
             ze = expm(reg.A * (te - tc)) @ z0
-            xe, ve = float(ze[0]), float(ze[1])
-            g = guards[gi]
-            residual = g.value(xe, ve)
-            xs, vs = snap(g, xe, ve)                 # both limits of the event lie on the guard
+            was_contact = signs[0] > 0
+            # both limits of the event lie on the guard
+            xe, ve, fail = cross(guards, gi, signs, te, float(ze[0]), float(ze[1]), events, learning,
+                                 sim.max_events)
             if te > tc:
-                add((te, xs, vs, u, mode, bv))
-            close_segment()
-            xe, ve = xs, vs
-            signs[gi] = -signs[gi]
-            events.append(event_record(g, signs[gi], te, xe, ve, residual))
-            if learns and events[-1].kind == "contact":
-                learning.start(te)
-            if len(events) >= sim.max_events:
-                return segments, events, False, f"stopped after {len(events)} events at t={te:.6g} s (sim.max_events)"
+                add((te, xe, ve, u, mode, bv))
+            close_segment(was_contact)
+            if fail:
+                return segments, events, False, fail
             reg = region_for(signs)
             gchecks = checks()
             s0 = signs[0]

@@ -23,7 +23,7 @@ from collections import deque
 import numpy as np
 
 from ..control.base import Measurement
-from .common import GuardSet, event_record, snap
+from .common import GuardSet, cross
 from .events import find_first_crossing
 from .result import Event, Segment
 
@@ -97,12 +97,13 @@ def run_velocity(scenario, controller, contact, plant, learning, sensors) -> tup
     seg_kind = ["const"]
     u = mode = bv = 0.0
 
-    def close():
+    def close(sgn=None):
         if not rows:
             return
+        sgn = signs if sgn is None else sgn
         a = np.array(rows, dtype=float).reshape(-1, 7)
-        ke, be = contact.piece(gs.split(signs)[0])
-        segments.append(Segment(t=a[:, 0].copy(), z=a[:, 1:4].copy(), ke=ke, be=be, contact=signs[0] > 0,
+        ke, be = contact.piece(gs.split(sgn)[0])
+        segments.append(Segment(t=a[:, 0].copy(), z=a[:, 1:4].copy(), ke=ke, be=be, contact=sgn[0] > 0,
                                 A=seg_A[0], law=None, mode=a[:, 4].astype(int), damping=a[:, 5].copy(),
                                 command=a[:, 6].copy(), propagator=closed_form(seg_kind[0], act.lag)))
 
@@ -154,19 +155,14 @@ def run_velocity(scenario, controller, contact, plant, learning, sensors) -> tup
                     break
                 te, gi = hit
                 ze = prop(z0, te - tc)[0]
-                g = guards[gi]
-                xe, ve = float(ze[0]), float(ze[1])
-                residual = g.value(xe, ve)
-                xe, ve = snap(g, xe, ve)
+                old = list(signs)
+                xe, ve, fail = cross(guards, gi, signs, te, float(ze[0]), float(ze[1]), events, learning,
+                                     sim.max_events)
                 rows.append((te, xe, ve, w, mode, bv, u))
-                close()
+                close(old)
                 rows.clear()
-                signs[gi] = -signs[gi]
-                events.append(event_record(g, signs[gi], te, xe, ve, residual))
-                if learns and events[-1].kind == "contact":
-                    learning.start(te)
-                if len(events) >= sim.max_events:
-                    return segments, events, False, f"stopped after {len(events)} events at t={te:.6g} s (sim.max_events)"
+                if fail:
+                    return segments, events, False, fail
                 x, v, tc = xe, ve, te
                 rows.append((tc, x, v, w, mode, bv, u))
                 if t1 <= tc:
