@@ -54,8 +54,9 @@ def test_reproduce_writes_report_figures_and_metrics(report):
     assert data["learning"]["default_method"] in LEARNING_METHODS
     for fig in ("fig6_estimates.png", "fig7_x_fd.png", "fig8_learning.png"):
         assert (out / fig).stat().st_size > 10_000 and fig in text
-    # every failing claim gets one sweep per candidate explanation
-    failing = [c["id"] for c in data["claims"] if c["verdict"] == "fails" and not c["method"]]
+    # every failing claim about the paper's simulations gets one sweep per candidate explanation
+    failing = [c["id"] for c in data["claims"] if c["verdict"] == "fails" and not c["method"]
+               and c["scenario"].startswith("paper-")]
     assert set(data["disagreements"]) == set(failing)
     for rows in data["disagreements"].values():
         assert [r["candidate"] for r in rows] == ["controller.period", "environment.damping",
