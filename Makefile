@@ -19,8 +19,8 @@ test: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q
 
 bench: $(STAMP)
-	$(BIN)/python -m benchmarks.bench_simulate
-	$(BIN)/python -m benchmarks.bench_estimators
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_simulate
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_estimators
 
 clean:
 	rm -rf $(VENV) out build src/*.egg-info

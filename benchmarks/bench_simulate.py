@@ -12,10 +12,17 @@ Run from the repository root: ``python -m benchmarks.bench_simulate`` (``make be
 
 from __future__ import annotations
 
-import statistics
-import time
+import os
 
-import numpy as np
+# tiny matrices: BLAS threads only contend; set before NumPy loads (both sides of the
+# comparison use the same setting)
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import statistics  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
 from scipy.integrate import solve_ivp
 
 import semidamp as sd

@@ -6,7 +6,7 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import approx_fprime, line_search, minimize
 
@@ -133,11 +133,11 @@ def test_every_accepted_step_satisfies_wolfe(px, pv, scale, F, h1, h2, corr, d1,
     d = -Hinv @ g
     f = _phi_factory(F, phi, z, d)
     J0, D0 = f(0.0)
-    if not D0 < 0:
-        return
+    assume(D0 < -1e-12 * max(1.0, J0))            # a usable descent direction
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         gam = wolfe_step(f, J0, D0, delta1=d1, delta2=d2)
+    assert gam is not None                         # it never fails on a usable direction
     if gam is not None:
         val, slope = f(gam)
         assert val <= J0 + d1 * gam * D0 + 1e-12 * max(1.0, J0)     # eq. (30)
@@ -209,6 +209,7 @@ def test_rls_noise_bound():
     x_fd = 1e-3
     se_k = sigma / (x_fd * math.sqrt(100 / 2))
     assert abs(e["k"] - KE) <= 5 * se_k
+    assert abs(e["b"] - BE) <= 0.05 * BE          # b is seen only in the transient, then held
     assert e["converged_s"] is not None
 
 
@@ -242,6 +243,14 @@ def test_rls_bounded_under_constant_regressor():
     assert peak <= tmax * (1 + 1e-12) and math.isfinite(p11 + p22)
     assert p11 > 0 and p22 > 0 and p11 * p22 - p12 * p12 > 0
     assert e.estimate.k * 1e-3 == pytest.approx(10.0, rel=1e-9)
+
+
+def test_huge_finite_samples_are_rejected_not_propagated():
+    for m in LEARNING_METHODS:
+        e = make_estimator(m)
+        assert e.update(1e-3, 10.0, 1e308).n_updates == 0
+        est = e.update(1e-3, 1.0, 30.0)
+        assert math.isfinite(est.k) and math.isfinite(est.b) and est.n_updates == 1
 
 
 def test_ls_is_the_batch_least_squares_solution():

@@ -138,13 +138,23 @@ def test_cross_check_against_solve_ivp(name, ov):
     ref = reference_run(scn)
     got_ev = [(e.t, e.kind) for e in r.contact_events]
     assert [k for _, k in got_ev] == [k for _, k in ref.events]
-    np.testing.assert_allclose([t for t, _ in got_ev], [t for t, _ in ref.events], atol=1e-8)
-    assert m["peak_force_N"] == pytest.approx(ref.peak_force(), rel=1e-7)
+    np.testing.assert_allclose([t for t, _ in got_ev], [t for t, _ in ref.events], atol=1e-10)
+    assert m["peak_force_N"] == pytest.approx(ref.peak_force(), rel=1e-9)
     settled = ref.settled_at()
     if settled is None or settled > scn.sim.duration - 1e-9:
         assert m["settled_at_s"] is None
     else:
-        assert m["settled_at_s"] == pytest.approx(settled, abs=1e-7)
+        assert m["settled_at_s"] == pytest.approx(settled, abs=1e-9)
+
+
+def test_start_on_the_surface_moving_away_is_not_a_contact():
+    r = sd.simulate(sd.load_scenario("paper-fig4", {"initial.position": 0.0, "initial.velocity": -1.0}))
+    assert not r.segments[0].contact and r.force[0] == 0.0
+    m = sd.contact_metrics(r)
+    assert m["first_contact_s"] == pytest.approx(1.0, abs=1e-9) and m["contact_losses"] == 0
+    r = sd.simulate(sd.load_scenario("paper-fig4", {"initial.position": 0.0, "initial.velocity": 0.0,
+                                                    "sim.duration": 0.2}))
+    assert r.segments[0].contact                  # at rest on the surface: in contact (x >= 0)
 
 
 def test_unstable_sampled_loop_fails_cleanly():

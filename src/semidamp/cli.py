@@ -134,6 +134,7 @@ def cmd_estimate(args) -> int:
         used += 1
         hist.append((t, e.k, e.b))
     e = est.estimate
+    used = e.n_updates                          # contact rows the estimator accepted
     payload = {"method": args.method, "k": e.k if used else None, "b": e.b if used else None,
                "converged_s": None, "samples_used": used, "rows_skipped": skipped}
     if args.plot and hist:

@@ -214,7 +214,8 @@ def contact_metrics(result: SimResult) -> dict[str, Any]:
     after = [e for e in releases if e.t >= t_fc]
     out["contact_losses"] = len(after)
     out["first_release_s"] = after[0].t if after else None
-    out["last_contact_s"] = max([e.t for e in contacts], default=t_fc)
+    # start of the final contact phase, when the run ends in contact (None if airborne)
+    out["last_contact_s"] = max([e.t for e in contacts], default=t_fc) if segs[-1].contact else None
     out["airborne_s"] = float(sum(s.t1 - s.t0 for s in segs if not s.contact and s.t0 >= t_fc))
 
     # ---- peaks (refined on the dense solution) ----
@@ -328,7 +329,7 @@ def estimator_metrics(result: SimResult) -> dict[str, Any]:
 
 
 def compare_runs(a: SimResult, b: SimResult, *, key: str = "force", t_from: float | None = None,
-                 n: int = 20001) -> dict[str, float]:
+                 window: float | None = None, n: int = 20001) -> dict[str, float]:
     """RMS and largest difference of one output of two runs on a common dense grid.
 
     Parameters
@@ -338,6 +339,8 @@ def compare_runs(a: SimResult, b: SimResult, *, key: str = "force", t_from: floa
         ``"x"``, ``"xdot"``, ``"force"``, ``"command"`` or ``"damping"``.
     t_from : float, optional
         Start of the comparison [s] (default: a's first contact, else 0).
+    window : float, optional
+        Length of the comparison [s] (default: to the end of the shorter run).
     n : int
         Grid points.
     """
@@ -345,6 +348,8 @@ def compare_runs(a: SimResult, b: SimResult, *, key: str = "force", t_from: floa
         fc = [e.t for e in a.events if e.kind == "contact"]
         t_from = fc[0] if fc else 0.0
     t_to = min(a.t[-1], b.t[-1])
+    if window is not None:
+        t_to = min(t_to, t_from + window)
     t = np.linspace(t_from, t_to, n)[1:]
     d = a.sample(t)[key] - b.sample(t)[key]
     return {"rms": float(np.sqrt(np.mean(d * d))), "max": float(np.max(np.abs(d)))}

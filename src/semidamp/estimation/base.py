@@ -55,9 +55,14 @@ class Estimator(Protocol):
 TINY = 1e-300
 
 
+#: Samples with a magnitude above this are rejected (their products would overflow).
+HUGE = 1e100
+
+
 def valid_sample(x: float, xdot: float, force: float) -> bool:
-    """True when all three values are finite and the regressor [x, ẋ] is not zero."""
-    return (math.isfinite(x) and math.isfinite(xdot) and math.isfinite(force)
+    """True when all three values are finite and moderate (|v| < 1e100, so products
+    cannot overflow) and the regressor [x, ẋ] is not zero."""
+    return (abs(x) < HUGE and abs(xdot) < HUGE and abs(force) < HUGE
             and x * x + xdot * xdot > TINY)
 
 

@@ -156,8 +156,8 @@ class BFGSEstimator(EstimatorBase):
         H = (1.0, 0.0, 1.0) if self.variant == "fresh" else self.H
         z, H, converged, it = bfgs_minimize(self.z, H, A, c, delta1=self.delta1, delta2=self.delta2,
                                             eps=self.eps, n_max=self.n_max)
-        if all(math.isfinite(v) for v in (*z, *H)):
-            self.z, self.H = z, H
         self.iterations = it
-        self._est = Estimate(self.z[0], self.z[1], converged, self._est.n_updates + 1)
-        return self._est
+        if not all(math.isfinite(v) for v in (*z, *H)):
+            return self._est                                       # discarded: nothing changes
+        self.z, self.H = z, H
+        return self._publish(z[0], z[1], converged)

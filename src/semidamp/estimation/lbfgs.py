@@ -133,8 +133,8 @@ class LBFGSEstimator(EstimatorBase):
             g1, g2 = grad(k, b)
             f = cost(k, b)
             it += 1
-        if math.isfinite(k) and math.isfinite(b):
-            self.z = (k, b)
         self.iterations = it
-        self._est = Estimate(self.z[0], self.z[1], converged, self._est.n_updates + 1)
-        return self._est
+        if not (math.isfinite(k) and math.isfinite(b)):
+            return self._est                                       # discarded: nothing changes
+        self.z = (k, b)
+        return self._publish(k, b, converged)

@@ -74,11 +74,11 @@ class RLSEstimator(EstimatorBase):
         floor = 1e-12 * tr
         if p11 * p22 - p12 * p12 < floor * tr:                     # keep P positive definite
             p11, p22 = p11 + floor, p22 + floor
-        if all(math.isfinite(v) for v in (k, b, p11, p12, p22)):
-            self.z, self.P = (k, b), (p11, p12, p22)
-        rel = abs(q1 / den * e) / max(abs(self.z[0]), 1e-300) + abs(q2 / den * e) / max(abs(self.z[1]), 1e-300)
-        self._est = Estimate(self.z[0], self.z[1], rel < 1e-6, self._est.n_updates + 1)
-        return self._est
+        if not all(math.isfinite(v) for v in (k, b, p11, p12, p22)):
+            return self._est                                       # discarded: nothing changes
+        self.z, self.P = (k, b), (p11, p12, p22)
+        rel = abs(q1 / den * e) / max(abs(k), 1e-300) + abs(q2 / den * e) / max(abs(b), 1e-300)
+        return self._publish(k, b, rel < 1e-6)
 
 
 class LSEstimator(EstimatorBase):
@@ -109,12 +109,10 @@ class LSEstimator(EstimatorBase):
         """Add one sample and solve the 2×2 normal equations."""
         if not valid_sample(x, xdot, force):
             return self._est
-        S = self.S
-        S[0] += x * x
-        S[1] += x * xdot
-        S[2] += xdot * xdot
-        S[3] += force * x
-        S[4] += force * xdot
+        S = [self.S[0] + x * x, self.S[1] + x * xdot, self.S[2] + xdot * xdot,
+             self.S[3] + force * x, self.S[4] + force * xdot]
+        if not all(math.isfinite(v) for v in S):
+            return self._est
         w1, w2 = 1.0 / self.p0[0], 1.0 / self.p0[1]
         a11, a12, a22 = S[0] + w1, S[1], S[2] + w2
         c1, c2 = S[3] + w1 * self.k0, S[4] + w2 * self.b0
@@ -122,6 +120,9 @@ class LSEstimator(EstimatorBase):
         if not det > 0.0 or not math.isfinite(det):
             return self._est
         k, b = (a22 * c1 - a12 * c2) / det, (a11 * c2 - a12 * c1) / det
+        if not (math.isfinite(k) and math.isfinite(b)):
+            return self._est
+        self.S = S
         well = False
         if S[0] > 0.0 and S[2] > 0.0:  # reciprocal condition of the scaled (correlation) matrix
             r = abs(S[1]) / math.sqrt(S[0] * S[2])

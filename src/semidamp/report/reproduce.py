@@ -93,8 +93,9 @@ class _Runner:
             for k, v in estimator_metrics(res).items():
                 m[k if k.startswith("x_fd") else f"estimator_{k}"] = v
             if known is not None:
-                m["force_rms_vs_known_N"] = compare_runs(res, known, key="force")["rms"]
-                m["position_rms_vs_known_m"] = compare_runs(res, known, key="x")["rms"]
+                # over a fixed 0.1 s after contact, so the verdict does not depend on sim.duration
+                m["force_rms_vs_known_N"] = compare_runs(res, known, key="force", window=0.1)["rms"]
+                m["position_rms_vs_known_m"] = compare_runs(res, known, key="x", window=0.1)["rms"]
             m["success"], m["message"] = res.success, res.message
             self.timing[key] = (t1 - t0, time.perf_counter() - t1)
             self.cache[key] = m

@@ -47,8 +47,17 @@ class GuardSet:
         return out
 
     def initial_signs(self, x: float, xdot: float) -> list[int]:
-        """Sign of every guard at a state (+1 where g >= 0)."""
-        return [g.sign(x, xdot) for g in self.guards]
+        """Sign of every guard at a state (+1 where g > 0). A state exactly on a guard
+        takes the side it moves into (the sign of ġ for a position guard), so a run that
+        starts on the surface moving away is not in contact; at rest it is (+1)."""
+        out = []
+        for g in self.guards:
+            val = g.value(x, xdot)
+            if val == 0.0 and g.cv == 0.0 and g.cx * xdot < 0.0:
+                out.append(-1)
+            else:
+                out.append(1 if val >= 0.0 else -1)
+        return out
 
     def split(self, signs) -> tuple[tuple[int, ...], tuple[int, ...]]:
         """The contact model's and the controller's signs, each in its own guard order."""
