@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from numpy.polynomial import polynomial as P
-
 from ..trajectory import PolynomialTrajectory
 from .base import FREE, Guard, Law, PiecewiseController
 
@@ -27,11 +25,15 @@ class PositionController(PiecewiseController):
 
     def __init__(self, mass: float, kp1: float, kd: float, trajectory: PolynomialTrajectory) -> None:
         self.mass, self.kp1, self.kd, self.trajectory = float(mass), float(kp1), float(kd), trajectory
-        c = list(trajectory.coefficients)
-        xd, vd, ad = c, P.polyder(c) if len(c) > 1 else [0.0], P.polyder(c, 2) if len(c) > 2 else [0.0]
+        c = [float(v) for v in trajectory.coefficients]
+        vd = [i * c[i] for i in range(1, len(c))]                       # ẋ_d
+        ad = [i * (i - 1) * c[i] for i in range(2, len(c))]             # ẍ_d
         # eq. (3): M ẍ_d + k_p1 x_d + k_d ẋ_d, then − k_p1 x − k_d ẋ
-        offset = P.polyadd(P.polyadd(self.mass * P.polyadd([0.0], ad), self.kp1 * P.polyadd([0.0], xd)),
-                           self.kd * P.polyadd([0.0], vd))
+        offset = [self.kp1 * ci for ci in c]
+        for i, v in enumerate(vd):
+            offset[i] += self.kd * v
+        for i, a in enumerate(ad):
+            offset[i] += self.mass * a
         self._law = Law(offset=tuple(float(v) for v in offset), kx=-self.kp1, kv=-self.kd, mode=FREE)
 
     def guards(self) -> tuple[Guard, ...]:

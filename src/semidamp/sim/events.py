@@ -22,11 +22,15 @@ __all__ = ["find_first_crossing"]
 T_TOL = 1e-15
 
 
-def _newton(fd: Callable[[float], tuple[float, float]], a: float, b: float) -> float:
+def _newton(fd: Callable[[float], tuple[float, float]], a: float, b: float,
+            fa: float | None = None, fb: float | None = None) -> float:
     """Root of f in [a, b] with f(a) >= 0 > f(b) (or f(b) == 0): Newton on (f, f'),
-    safeguarded by bisection. Converges in a few evaluations where Brent needs tens."""
-    fa, _ = fd(a)
-    fb, dfb = fd(b)
+    safeguarded by bisection. Converges in a few evaluations where Brent needs tens.
+    Known end values ``fa``, ``fb`` save two evaluations."""
+    if fa is None:
+        fa = fd(a)[0]
+    if fb is None:
+        fb = fd(b)[0]
     if fb == 0.0:
         return b
     if fa <= 0.0:
@@ -122,7 +126,7 @@ def find_first_crossing(times: np.ndarray, X: np.ndarray, V: np.ndarray, Acc: np
                     tm = _root(hder, ta, tb) if hder(tb) < 0.0 else ta
                     te = _newton(hboth, tm, tb)
                 else:
-                    te = _newton(hboth, ta, tb)
+                    te = _newton(hboth, ta, tb, float(h[j]), float(h[j + 1]))
             else:
                 tm = _root(hder, ta, tb)  # the extremum of g inside the interval
                 if hval(tm) >= 0.0:

@@ -8,8 +8,9 @@ which is exact up to rounding; there is no step-size error to tune.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-from numpy.polynomial import polynomial as P
 from scipy.linalg import expm
 
 from ..control.base import Law
@@ -19,15 +20,11 @@ __all__ = ["continuous_matrix", "held_input_matrix", "power_orbit", "shift_polyn
 
 
 def shift_polynomial(coefficients, t0: float) -> np.ndarray:
-    """Ascending coefficients q of p(t₀ + τ) in τ, given those of p(t)."""
-    c = np.asarray(coefficients, dtype=float)
-    out = np.zeros(len(c))
-    # Horner in the shifted variable: p(t0 + τ) = Σ c_i (t0 + τ)^i
-    for ci in c[::-1]:
-        out = P.polyadd(P.polymul(out, [t0, 1.0]), [ci])[: len(c)]
-    res = np.zeros(len(c))
-    res[: len(out)] = out
-    return res
+    """Ascending coefficients q of p(t₀ + τ) in τ, given those of p(t):
+    q_j = Σ_{i>=j} C(i, j) c_i t₀^(i−j)."""
+    c = [float(v) for v in coefficients]
+    n = len(c)
+    return np.array([sum(math.comb(i, j) * c[i] * t0 ** (i - j) for i in range(j, n)) for j in range(n)])
 
 
 def continuous_matrix(mass: float, friction: float, law: Law, ke: float, be: float, t0: float) -> np.ndarray:
@@ -56,8 +53,14 @@ def held_input_matrix(mass: float, friction: float, ke: float, be: float) -> np.
 
 
 def spectral_radius2(A: np.ndarray) -> float:
-    """Spectral radius of the (x, ẋ) block of an augmented matrix [1/s]."""
-    return float(np.max(np.abs(np.linalg.eigvals(A[:2, :2]))))
+    """Spectral radius of the (x, ẋ) block of an augmented matrix [1/s] (closed form)."""
+    a, b, c, d = float(A[0, 0]), float(A[0, 1]), float(A[1, 0]), float(A[1, 1])
+    half_tr, det = 0.5 * (a + d), a * d - b * c
+    disc = half_tr * half_tr - det
+    if disc >= 0.0:
+        r = math.sqrt(disc)
+        return max(abs(half_tr + r), abs(half_tr - r))
+    return math.sqrt(det)            # complex pair: |λ|² = det
 
 
 def power_orbit(phi: np.ndarray, z0: np.ndarray, n: int) -> np.ndarray:
