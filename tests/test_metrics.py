@@ -141,6 +141,7 @@ def test_post_impact_peak_null_when_force_only_falls(paper_runs):
 
 def test_metrics_do_not_depend_on_the_output_grid():
     a = sd.contact_metrics(sd.simulate(sd.load_scenario("paper-fig4")))
-    b = sd.contact_metrics(sd.simulate(sd.load_scenario("paper-fig4", {"sim.output_step": 7e-4})))
+    # 2e-5 s is finer than the contact grid's own 0.25/ρ ≈ 2.2e-4 s, so both grids differ
+    b = sd.contact_metrics(sd.simulate(sd.load_scenario("paper-fig4", {"sim.output_step": 2e-5})))
     for k in ("peak_force_N", "max_penetration_m", "settled_at_s", "rms_force_error_N", "energy_J"):
         assert a[k] == pytest.approx(b[k], rel=1e-9), k
