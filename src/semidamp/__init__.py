@@ -17,12 +17,12 @@ if "numpy" not in _sys.modules:
     for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         _os.environ.setdefault(_var, "1")
 
-from .analysis import compare_runs, contact_metrics, estimator_metrics  # noqa: E402
+from .analysis import compare_runs, contact_metrics, estimator_metrics, stability  # noqa: E402
 from .estimation import make_estimator  # noqa: E402
 from .params import ParameterError, Scenario  # noqa: E402
 from .scenarios import list_scenarios, load_scenario  # noqa: E402
 from .sim import SimResult, simulate  # noqa: E402
 
 __all__ = ["load_scenario", "list_scenarios", "simulate", "contact_metrics", "estimator_metrics",
-           "compare_runs", "make_estimator", "Scenario", "SimResult", "ParameterError", "__version__"]
+           "compare_runs", "stability", "make_estimator", "Scenario", "SimResult", "ParameterError", "__version__"]
 __version__ = "0.1.0"

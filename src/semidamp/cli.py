@@ -1,4 +1,4 @@
-"""Command-line interface: ``semidamp scenarios | simulate | estimate | reproduce``.
+"""Command-line interface: ``semidamp scenarios | simulate | estimate | stability | reproduce``.
 
 Thin by design: it parses, loads a scenario, calls the library and prints. Bad input
 (an unknown key, a NaN, a negative mass, ...) prints one line naming the key and the
@@ -59,8 +59,18 @@ def cmd_simulate(args) -> int:
     scenario = _load(args)
     _check_writable(args.plot, "--plot")
     _check_writable(args.log, "--log")
-    from .analysis import contact_metrics, estimator_metrics
+    from .analysis import contact_metrics, estimator_metrics, stability
     from .sim import simulate
+    st = stability(scenario)
+    if not st["stable"]:
+        worst = min(st["modes"], key=lambda m: m["margin"])
+        if st["spectral_radius"] is not None:
+            how = f"spectral radius {st['spectral_radius']:.4g}"
+        else:
+            how = f"max Re(eigenvalue) {worst['max_real_part']:.4g} 1/s"
+        where = "free motion" if worst["b_v"] is None else f"contact at b_v = {worst['b_v']:g} N·s/m"
+        print(f"semidamp: warning: {scenario.name} is predicted unstable ({how}, worst mode: {where}); "
+              "see `semidamp stability`", file=sys.stderr)
     result = simulate(scenario)
     metrics = contact_metrics(result)
     est = estimator_metrics(result)
@@ -148,6 +158,25 @@ def cmd_estimate(args) -> int:
     return EXIT_OK
 
 
+def cmd_stability(args) -> int:
+    from .analysis import stability
+    st = stability(_load(args))
+    if args.json:
+        print(json.dumps(jsonable(st)))
+        return EXIT_OK
+    rho = "" if st["spectral_radius"] is None else f", spectral radius {st['spectral_radius']:.6g}"
+    print(f"{st['scenario']}: {'stable' if st['stable'] else 'UNSTABLE'} ({st['kind']}{rho})")
+    for m in st["modes"]:
+        where = "free motion" if m["b_v"] is None else f"contact, b_v = {m['b_v']:g}"
+        key = "spectral_radius" if "spectral_radius" in m else "max_real_part"
+        print(f"  {where:<28} {key} = {m[key]:.6g}  {'stable' if m['stable'] else 'UNSTABLE'}")
+    print("paper conditions (SI units; they mix units and do not enter the verdict):")
+    for c in st["paper_conditions"]:
+        print(f"  {c['condition']:<24} at {c['at']:<9} {c['lhs']:.6g} vs {c['rhs']:.6g}: "
+              f"{'holds' if c['holds'] else 'fails'}")
+    return EXIT_OK
+
+
 def cmd_reproduce(args) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
@@ -187,6 +216,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--plot", metavar="FILE.png", help="plot the estimates over the log's time")
     s.set_defaults(func=cmd_estimate)
 
+    s = sub.add_parser("stability", help="stability of every linear mode (and the paper's conditions)")
+    s.add_argument("scenario", help="built-in scenario name or path to a scenario .toml")
+    s.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a configuration key")
+    s.add_argument("--json", action="store_true", help="print exactly one JSON object")
+    s.set_defaults(func=cmd_stability)
+
     s = sub.add_parser("reproduce", help="reproduce the paper's figures and verdicts into a report")
     s.add_argument("--out", required=True, metavar="DIR", help="output directory (created)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -204,6 +239,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ParameterError, UsageError) as exc:
         print(f"semidamp: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except BrokenPipeError:            # e.g. `semidamp stability x | head`
+        sys.stderr.close()
+        return EXIT_OK
 
 
 if __name__ == "__main__":  # pragma: no cover

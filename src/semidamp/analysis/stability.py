@@ -1,0 +1,138 @@
+"""Stability of each linear mode of a scenario, before anything runs on a robot.
+
+For each mode (free motion; contact with the virtual damping b_v frozen at values
+over [0, min(λ·x_fd, b_v,max)]) the closed loop is linear:
+
+- continuous control: ṡ = A_cl s, stable when every eigenvalue has Re < 0;
+- sampled force mode (zero-order hold at T): s_{k+1} = (A_d + B_d K) s_k;
+- speed mode (section 5.2): the admittance v_cmd,k = v_cmd,k−1 + T(F_c − F)/M, the
+  command delay (a shift register) and the first-order lag τ, in the state
+  [x, v, v_cmd,k−1, q₁..q_d]; stable when the spectral radius is < 1.
+
+The paper's conditions (eq. 12, eq. 14's sign condition, eq. 42 and the λ bounds of
+section 5.1) are evaluated at x = 0 and x = x_fd and reported with both sides; they mix
+units (N/m with N·s/m and kg), so they do not enter ``stable``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from scipy.linalg import expm
+
+__all__ = ["stability", "mode_matrices", "paper_conditions", "BV_POINTS"]
+
+#: Number of frozen b_v values per contact mode.
+BV_POINTS = 21
+
+
+def _gains(scn, contact: bool, bv: float) -> tuple[float, float]:
+    """F_c − F as gx·x + gv·ẋ (+ constants) in one region (ideal measurement)."""
+    c, e = scn.controller, scn.environment
+    if contact:
+        return -(1 + c.kp2) * e.stiffness, -(1 + c.kp2) * e.damping - c.bf - bv
+    return -c.kp1, -c.kd
+
+
+def mode_matrices(scn, contact: bool, bv: float = 0.0) -> tuple[str, np.ndarray]:
+    """("continuous" | "discrete", closed-loop matrix) of one linear mode."""
+    c, e, p, act = scn.controller, scn.environment, scn.plant, scn.actuator
+    T = c.period
+    if act.mode == "velocity":
+        M = c.mass
+        gx, gv = _gains(scn, contact, bv)
+        d = act.delay
+        a = math.exp(-T / act.lag) if act.lag > 0 else 0.0
+        phi = act.lag * (1.0 - a)
+        n = 3 + d
+        # v_cmd,k = c + (T/M)(gx x + gv v) ; state [x, v, c, q1..qd]
+        vcmd = np.zeros(n)
+        vcmd[0], vcmd[1], vcmd[2] = T * gx / M, T * gv / M, 1.0
+        vref = vcmd if d == 0 else np.eye(n)[3 + d - 1]
+        Phi = np.zeros((n, n))
+        Phi[0] = np.eye(n)[0] + T * vref + phi * (np.eye(n)[1] - vref)      # x_{k+1}
+        Phi[1] = a * np.eye(n)[1] + (1.0 - a) * vref                          # v_{k+1}
+        Phi[2] = vcmd                                                         # c_{k+1} = v_cmd,k
+        if d:
+            Phi[3] = vcmd
+            for i in range(1, d):
+                Phi[3 + i] = np.eye(n)[3 + i - 1]
+        return "discrete", Phi
+    ke, be = (e.stiffness, e.damping) if contact else (0.0, 0.0)
+    A = np.array([[0.0, 1.0], [-ke / p.mass, -(p.friction + be) / p.mass]])
+    B = np.array([[0.0], [1.0 / p.mass]])
+    if contact:
+        K = np.array([[-c.kp2 * ke, -c.kp2 * be - c.bf - bv]])
+    else:
+        K = np.array([[-c.kp1, -c.kd]])
+    if T == 0:
+        return "continuous", A + B @ K
+    # zero-order hold: expm of [[A, B], [0, 0]] T
+    Z = np.zeros((3, 3))
+    Z[:2, :2], Z[:2, 2:] = A, B
+    E = expm(Z * T)
+    return "discrete", E[:2, :2] + E[:2, 2:] @ K
+
+
+def _assess(kind: str, Phi: np.ndarray) -> dict[str, Any]:
+    eig = np.linalg.eigvals(Phi)
+    if kind == "continuous":
+        worst = float(np.max(eig.real))
+        return {"eigenvalues": [[float(z.real), float(z.imag)] for z in eig],
+                "max_real_part": worst, "margin": -worst, "stable": worst < 0}
+    rho = float(np.max(np.abs(eig)))
+    return {"eigenvalues": [[float(z.real), float(z.imag)] for z in eig],
+            "spectral_radius": rho, "margin": 1.0 - rho, "stable": rho < 1.0}
+
+
+def paper_conditions(scn) -> list[dict[str, Any]]:
+    """Eqs. (12), (14), (42) and the λ bounds of section 5.1 at x = 0 and x = x_fd, SI units."""
+    c, e = scn.controller, scn.environment
+    M = c.mass
+    xfd = c.force_desired / e.stiffness
+    out = []
+    for where, x in (("x = 0", 0.0), ("x = x_fd", xfd)):
+        bv = min(c.lam * abs(x - xfd), c.bv_max)
+        rows = [
+            ("eq. (12)", "1 + b_f + λ|x − x_fd| − 2M > 0", 1 + c.bf + bv - 2 * M, 0.0, ">"),
+            ("eq. (14)", "M − (b_f + λ|x − x_fd|) ≤ 0", M - (c.bf + bv), 0.0, "<="),
+            ("eq. (42)", "k_p1 ≤ (k_p2 + 1) + (b_f + λx_fd) + 2k_p2k_e + k_p2k_e²", c.kp1,
+             (c.kp2 + 1) + (c.bf + c.lam * xfd) + 2 * c.kp2 * e.stiffness + c.kp2 * e.stiffness ** 2, "<="),
+            ("λ bound 1 (section 5.1)", "λ|x − x_fd| ≥ M − b_f", bv, M - c.bf, ">="),
+            ("λ bound 2 (section 5.1)", "λx_fd ≥ k_p1 − (k_p2 + 1 + b_f + 2k_p2k_e + k_p2k_e²)", c.lam * xfd,
+             c.kp1 - (c.kp2 + 1 + c.bf + 2 * c.kp2 * e.stiffness + c.kp2 * e.stiffness ** 2), ">="),
+        ]
+        for name, text, lhs, rhs, op in rows:
+            holds = {">": lhs > rhs, "<=": lhs <= rhs, ">=": lhs >= rhs}[op]
+            out.append({"condition": name, "text": text, "at": where, "lhs": float(lhs), "rhs": float(rhs),
+                        "holds": bool(holds),
+                        "note": "mixes units (N/m, N·s/m, kg): a change of units can change the verdict"})
+    return out
+
+
+def stability(scenario) -> dict[str, Any]:
+    """Stability of every linear mode of a scenario.
+
+    Returns
+    -------
+    dict
+        ``stable`` (every mode stable over the whole b_v range), ``spectral_radius``
+        (the largest over the modes, sampled loops; None for continuous control),
+        ``kind``, ``modes`` (per-mode detail: free motion, and contact at each frozen
+        b_v) and ``paper_conditions`` (reported, not part of ``stable``).
+    """
+    c = scenario.controller
+    bv_top = min(c.lam * scenario.x_fd, c.bv_max) if c.lam > 0 else 0.0
+    bvs = np.linspace(0.0, bv_top, BV_POINTS) if bv_top > 0 else np.array([0.0])
+    modes = []
+    kind, Phi = mode_matrices(scenario, False)
+    modes.append({"mode": "free", "b_v": None, **_assess(kind, Phi)})
+    for bv in bvs:
+        kind, Phi = mode_matrices(scenario, True, float(bv))
+        modes.append({"mode": "contact", "b_v": float(bv), **_assess(kind, Phi)})
+    stable = all(m["stable"] for m in modes)
+    rho = max(m["spectral_radius"] for m in modes) if kind == "discrete" else None
+    return {"scenario": scenario.name, "kind": kind, "stable": bool(stable), "spectral_radius": rho,
+            "modes": modes, "paper_conditions": paper_conditions(scenario)}

@@ -1,0 +1,92 @@
+"""Stability analysis: python-control oracle, analytic limits, simulation agreement."""
+
+import json
+
+import control
+import numpy as np
+import pytest
+
+import semidamp as sd
+from semidamp.analysis.stability import mode_matrices
+from semidamp.cli import main
+
+
+@pytest.mark.parametrize("T", [2e-4, 5e-4, 1e-3, 3e-3])
+@pytest.mark.parametrize("contact", [False, True])
+def test_sampled_force_mode_matches_python_control_c2d(T, contact):
+    scn = sd.load_scenario("paper-fig8", {"controller.period": T})
+    c, e, p = scn.controller, scn.environment, scn.plant
+    ke, be = (e.stiffness, e.damping) if contact else (0.0, 0.0)
+    A = np.array([[0.0, 1.0], [-ke / p.mass, -(p.friction + be) / p.mass]])
+    B = np.array([[0.0], [1.0 / p.mass]])
+    bv = 300.0 if contact else 0.0
+    K = np.array([[-c.kp2 * ke, -c.kp2 * be - c.bf - bv]]) if contact else np.array([[-c.kp1, -c.kd]])
+    sysd = control.c2d(control.ss(A, B, np.eye(2), np.zeros((2, 1))), T, method="zoh")
+    ref = np.sort_complex(np.linalg.eigvals(sysd.A + sysd.B @ K))
+    kind, Phi = mode_matrices(scn, contact, bv)
+    assert kind == "discrete"
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(Phi)), ref, rtol=1e-10, atol=1e-12)
+
+
+def test_continuous_modes_are_eigenvalues_of_the_closed_loop():
+    st = sd.stability(sd.load_scenario("paper-fig5"))
+    assert st["kind"] == "continuous" and st["stable"] and st["spectral_radius"] is None
+    contact = [m for m in st["modes"] if m["mode"] == "contact"][0]
+    # M s² + ((1+k_p2) b_e + b_f) s + (1+k_p2) k_e = 0
+    roots = np.sort(np.roots([1.0, 101 * 20 + 900, 101 * 1e4]).real)
+    np.testing.assert_allclose(np.sort([z[0] for z in contact["eigenvalues"]]), roots, rtol=1e-10)
+
+
+@pytest.mark.parametrize("ratio, stable", [(1.9, True), (2.1, False)])
+def test_speed_mode_damping_limit(ratio, stable):
+    """τ = 0, no delay, negligible stiffness: stable only if T·(total damping)/M < 2."""
+    scn = sd.load_scenario("ur10-balloon-bf500", {"environment.stiffness": 1e-6, "environment.damping": 0.0})
+    T, M = scn.controller.period, scn.controller.mass
+    bf = ratio * M / T
+    scn = sd.load_scenario("ur10-balloon-bf500", {"environment.stiffness": 1e-6, "environment.damping": 0.0,
+                                                  "controller.bf": bf})
+    contact = [m for m in sd.stability(scn)["modes"] if m["mode"] == "contact"][0]
+    assert contact["stable"] is stable
+    # the velocity recursion's own eigenvalue is 1 − T·B/M
+    eig = np.array([complex(*z) for z in contact["eigenvalues"]])
+    assert np.min(np.abs(eig - (1 - ratio))) < 1e-6
+
+
+def test_section_5_1_gains_unstable_at_1_khz():
+    assert sd.stability(sd.load_scenario("paper-fig4", {"controller.period": 1e-3}))["stable"] is False
+    assert sd.stability(sd.load_scenario("paper-fig4", {"controller.period": 5e-4}))["stable"] is True
+
+
+@pytest.mark.parametrize("T", [2e-4, 5e-4, 8e-4, 1.2e-3, 2e-3])
+@pytest.mark.parametrize("ke", [5e3, 1e4, 2e4])
+def test_prediction_agrees_with_simulation(T, ke):
+    scn = sd.load_scenario("paper-fig4", {"controller.period": T, "environment.stiffness": ke,
+                                          "sim.duration": 2.0})
+    st = sd.stability(scn)
+    if abs(st["spectral_radius"] - 1.0) < 0.02:
+        pytest.skip("too close to the boundary to decide in 1 s of contact")
+    r = sd.simulate(scn)
+    m = sd.contact_metrics(r)
+    settled = r.success and m["settling_time_s"] is not None and m["contact_losses"] == 0
+    assert settled is st["stable"], (st["spectral_radius"], m["settling_time_s"], m["contact_losses"])
+
+
+def test_paper_conditions_reported_with_both_sides():
+    pc = sd.stability(sd.load_scenario("paper-fig8"))["paper_conditions"]
+    names = {c["condition"] for c in pc}
+    assert {"eq. (12)", "eq. (14)", "eq. (42)"} <= names
+    assert {c["at"] for c in pc} == {"x = 0", "x = x_fd"}
+    eq12 = [c for c in pc if c["condition"] == "eq. (12)" and c["at"] == "x = 0"][0]
+    assert eq12["lhs"] == pytest.approx(1 + 1 + 899 - 2) and eq12["holds"]
+    assert all("mixes units" in c["note"] for c in pc)
+
+
+def test_stability_cli(capsys):
+    code = main(["stability", "paper-fig4", "--set", "controller.period=1e-3", "--json"])
+    data = json.loads(capsys.readouterr().out)
+    assert code == 0 and data["stable"] is False and data["spectral_radius"] > 1
+    assert {"stable", "spectral_radius", "modes", "paper_conditions"} <= set(data)
+    code = main(["stability", "nope"])
+    assert code == 2 and "no such built-in scenario" in capsys.readouterr().err
+    code = main(["simulate", "paper-fig4", "--json", "--set", "controller.period=1e-3", "--set", "sim.duration=1.01"])
+    assert "predicted unstable" in capsys.readouterr().err
