@@ -44,6 +44,11 @@ def test_reproduce_writes_report_figures_and_metrics(report):
     assert set(data["ur10"]["ke_sweep"]) == set(UR10_CASES) == set(data["ur10"]["ablation"])
     for c in UR10_CASES:
         assert {"ideal", "real"} == set(data["ur10"]["cases"][c])
+    st = data["stability"]
+    assert set(st["ur10_stable_ke"]) == set(UR10_CASES) and set(st["largest_stable_T"]) >= {"paper-fig4"}
+    assert 5e-4 < st["largest_stable_T"]["paper-fig4"] < 1e-3      # stable at 2 kHz, not at 1 kHz
+    assert (out / "stability_map.png").stat().st_size > 10_000 and "stability_map.png" in text
+    assert "## Stability of the linear modes" in text
     for fig in ("fig10_balloon.png", "fig13_plate.png", "fig10_balloon-real.png", "fig13_plate-real.png",
                 "fig11_balloon_learning_k.png", "fig14_plate_learning-real_xfd.png"):
         assert (out / fig).stat().st_size > 10_000 and fig in text

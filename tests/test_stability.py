@@ -1,6 +1,7 @@
 """Stability analysis: python-control oracle, analytic limits, simulation agreement."""
 
 import json
+import math
 
 import control
 import numpy as np
@@ -79,6 +80,30 @@ def test_paper_conditions_reported_with_both_sides():
     eq12 = [c for c in pc if c["condition"] == "eq. (12)" and c["at"] == "x = 0"][0]
     assert eq12["lhs"] == pytest.approx(1 + 1 + 899 - 2) and eq12["holds"]
     assert all("mixes units" in c["note"] for c in pc)
+
+
+def test_bad_input_gives_clear_errors(capsys):
+    with pytest.raises(sd.ParameterError, match="controller.period=-1.0"):
+        sd.stability(sd.load_scenario("paper-fig4", {"controller.period": -1.0}))
+    code = main(["stability", "paper-fig4", "--set", "controller.kp9=1"])
+    err = capsys.readouterr().err
+    assert code == 2 and "controller.kp9=1: unknown configuration key" in err and len(err.strip().splitlines()) == 1
+
+
+def test_stable_intervals_and_ranges():
+    from semidamp.analysis.stability import largest_stable_period, stable_intervals, stable_ke_range
+    s = sd.load_scenario("ur10-balloon-bf500")
+    iv = stable_intervals(s, "bf", [0.0, 100.0, 1000.0, 3000.0])
+    assert len(iv) == 1 and iv[0][0] == 0.0
+    # speed-mode limit with τ = 0: T·((1 + k_p2) b_e + b_f)/M < 2 bounds b_f from above
+    T, M, be, kp2 = 0.01, 10.0, 1.0, 10.0
+    assert iv[0][1] < 2 * M / T - (1 + kp2) * be + 1e-6
+    assert stable_ke_range(sd.load_scenario("ur10-plate-bf1800")) == []     # T·B/M = 2.13 > 2
+    assert stable_intervals(s, "bf", [1e4, 2e4]) == []                      # empty interval
+    assert math.isinf(stable_intervals(sd.load_scenario("paper-fig5"), "kp2", [0.0, 1e3, 1e6])[0][1])
+    t = largest_stable_period(sd.load_scenario("paper-fig4"))
+    assert sd.stability(sd.load_scenario("paper-fig4", {"controller.period": 0.99 * t}))["stable"]
+    assert not sd.stability(sd.load_scenario("paper-fig4", {"controller.period": 1.01 * t}))["stable"]
 
 
 def test_stability_cli(capsys):

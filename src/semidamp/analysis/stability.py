@@ -22,7 +22,10 @@ from typing import Any
 import numpy as np
 from scipy.linalg import expm
 
-__all__ = ["stability", "mode_matrices", "paper_conditions", "BV_POINTS"]
+from ..scenarios import scenario_from_dict
+
+__all__ = ["stability", "mode_matrices", "paper_conditions", "stable_intervals", "stable_ke_range",
+           "largest_stable_period", "spectral_map", "BV_POINTS"]
 
 #: Number of frozen b_v values per contact mode.
 BV_POINTS = 21
@@ -136,3 +139,109 @@ def stability(scenario) -> dict[str, Any]:
     rho = max(m["spectral_radius"] for m in modes) if kind == "discrete" else None
     return {"scenario": scenario.name, "kind": kind, "stable": bool(stable), "spectral_radius": rho,
             "modes": modes, "paper_conditions": paper_conditions(scenario)}
+
+
+def _with(scenario, **overrides):
+    """A copy of the scenario with dotted-key overrides (validated)."""
+    d = scenario.to_dict()
+    meta = {"name": d.pop("name"), "description": d.pop("description")}
+    for key, value in overrides.items():
+        section, name = key.split("__")
+        d[section][name] = value
+    d["trajectory"]["coefficients"] = tuple(d["trajectory"]["coefficients"])
+    d["scenario"] = meta
+    return scenario_from_dict(d)
+
+
+def _margin(scenario) -> float:
+    """Stability margin of the worst mode (> 0 stable): 1 − ρ, or −max Re(λ)."""
+    return min(m["margin"] for m in stability(scenario)["modes"])
+
+
+def stable_intervals(scenario, key: str, values, *, refine: int = 40) -> list[list[float]]:
+    """Intervals of one parameter over which every mode is stable.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    key : str
+        ``"bf"``, ``"kp2"`` (controller gains), ``"bv0"`` (λ·x_fd, the virtual damping
+        at first touch: λ = bv0 / x_fd) or ``"stiffness"`` (k_e).
+    values : sequence of float
+        Increasing scan grid; each sign change of the margin is refined by bisection.
+    refine : int
+        Bisection steps per boundary.
+
+    Returns
+    -------
+    list of [low, high]
+        Possibly empty; ``high`` is ``inf`` when the last grid value is stable (the
+        interval is taken as unbounded), ``low`` is the first grid value when the
+        first one is stable.
+    """
+    def build(v):
+        if key == "stiffness":
+            return _with(scenario, environment__stiffness=float(v))
+        if key == "bv0":
+            return _with(scenario, controller__lam=float(v) / scenario.x_fd)
+        return _with(scenario, **{f"controller__{key}": float(v)})
+
+    vals = [float(v) for v in values]
+    ok = [_margin(build(v)) > 0 for v in vals]
+
+    def edge(a, b, ok_a):
+        for _ in range(refine):
+            m = 0.5 * (a + b)
+            if (_margin(build(m)) > 0) == ok_a:
+                a = m
+            else:
+                b = m
+        return a if ok_a else b
+
+    out, start = [], (vals[0] if ok[0] else None)
+    for i in range(1, len(vals)):
+        if ok[i] and not ok[i - 1]:
+            start = edge(vals[i - 1], vals[i], False)
+        elif ok[i - 1] and not ok[i]:
+            out.append([start, edge(vals[i - 1], vals[i], True)])
+            start = None
+    if start is not None:
+        out.append([start, math.inf])
+    return out
+
+
+def stable_ke_range(scenario, values=None) -> list[list[float]]:
+    """Intervals of k_e [N/m] over which the scenario's loop is stable."""
+    values = np.logspace(0, 7, 57) if values is None else values
+    return stable_intervals(scenario, "stiffness", values)
+
+
+def largest_stable_period(scenario, *, t_max: float = 0.1, n: int = 60) -> float | None:
+    """Largest T [s] such that every T' in (0, T] is stable (None if none on the grid)."""
+    grid = np.logspace(-6, math.log10(t_max), n)
+    last_ok = None
+    for i, T in enumerate(grid):
+        if _margin(_with(scenario, controller__period=float(T))) > 0:
+            last_ok = float(T)
+            continue
+        if last_ok is None:
+            return None
+        a, b = last_ok, float(T)
+        for _ in range(50):
+            m = 0.5 * (a + b)
+            if _margin(_with(scenario, controller__period=m)) > 0:
+                a = m
+            else:
+                b = m
+        return a
+    return last_ok
+
+
+def spectral_map(scenario, periods, stiffnesses) -> np.ndarray:
+    """Largest spectral radius over the modes on a (T, k_e) grid, shape (len(T), len(k_e))."""
+    out = np.empty((len(periods), len(stiffnesses)))
+    for i, T in enumerate(periods):
+        for j, k in enumerate(stiffnesses):
+            out[i, j] = stability(_with(scenario, controller__period=float(T),
+                                        environment__stiffness=float(k)))["spectral_radius"]
+    return out

@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["plot_run", "plot_paper_figure", "plot_comparison", "plot_sweep", "plot_estimates", "plot_learning", "plot_cases"]
+__all__ = ["plot_run", "plot_paper_figure", "plot_comparison", "plot_sweep", "plot_estimates", "plot_learning", "plot_cases", "plot_stability_map"]
 
 
 def _contact_window(result) -> tuple[float, float] | None:
@@ -193,6 +193,26 @@ def plot_cases(results: dict, path, *, title: str) -> None:
     for a in axes:
         a.grid(alpha=0.3)
         a.legend(fontsize=7)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_stability_map(maps: dict, periods, stiffnesses, path, *, title: str) -> None:
+    """Spectral radius over (T, k_e), one panel per scenario; the ρ = 1 contour is drawn."""
+    n = len(maps)
+    fig, axes = plt.subplots(1, n, figsize=(5.2 * n, 4.4), squeeze=False)
+    for ax, (label, rho) in zip(axes[0], maps.items()):
+        data = np.log10(np.clip(rho, 1e-3, 1e3))
+        im = ax.pcolormesh(stiffnesses, periods, data, shading="auto", cmap="RdYlGn_r", vmin=-0.5, vmax=0.5)
+        ax.contour(stiffnesses, periods, rho, levels=[1.0], colors="k", linewidths=1.2)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("k_e [N/m]")
+        ax.set_ylabel("T [s]")
+        ax.set_title(label, fontsize=9)
+        fig.colorbar(im, ax=ax, label="log10 spectral radius (black: ρ = 1)")
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

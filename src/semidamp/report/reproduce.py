@@ -21,12 +21,14 @@ from tqdm import tqdm
 
 from .. import __version__
 from ..analysis import compare_runs, contact_metrics, estimator_metrics
+from ..analysis.stability import largest_stable_period, spectral_map, stability, stable_intervals, stable_ke_range
 from ..estimation import LEARNING_METHODS
 from ..jsonutil import jsonable
 from ..scenarios import load_scenario
 from ..sim import simulate
 from .claims import Claim, load_claims, verdict
-from .figures import plot_cases, plot_comparison, plot_estimates, plot_learning, plot_paper_figure, plot_sweep
+from .figures import (plot_cases, plot_comparison, plot_estimates, plot_learning, plot_paper_figure,
+                      plot_stability_map, plot_sweep)
 
 __all__ = ["reproduce", "CANDIDATES", "LAMBDA_SWEEP", "PAPER_FIGURES"]
 
@@ -246,6 +248,28 @@ def reproduce(out: Path | str, *, progress: bool = True) -> dict[str, Any]:
             plot_learning({"x_fd [m]": (r.est_t, r.est_x_fd)}, out / f"{fn}{suf}_xfd.png",
                           title=f"{fig} analogue: x_fd ({c}{suf})", ylabel="x_fd [m]",
                           truth=r.force_desired / ke, logy=True)
+    # ---- stability (issue 5): maps, stable ranges, the paper's conditions ----
+    periods, kes = np.logspace(-4, -1.5, 26), np.logspace(2, 6, 29)
+    map_cases = {"section 5.1 gains (paper-fig8, b_v over [0, 899])": "paper-fig8",
+                 "UR10 gains, balloon λ = 2e4, b_f = 50": "ur10-balloon-semiactive",
+                 "UR10 gains, plate λ = 5e5, b_f = 400": "ur10-plate-semiactive"}
+    plot_stability_map({lab: spectral_map(load_scenario(n), periods, kes) for lab, n in map_cases.items()},
+                       periods, kes, out / "stability_map.png",
+                       title="Spectral radius of the worst linear mode over (T, k_e)")
+    stab = {
+        "largest_stable_T": {n: largest_stable_period(load_scenario(n)) for n in PAPER_FIGURES},
+        "ur10_stable_ke": {c: stable_ke_range(load_scenario(c)) for c in UR10_CASES},
+        "verdicts": {n: {k: v for k, v in stability(load_scenario(n)).items() if k != "modes"}
+                     for n in list(PAPER_FIGURES) + list(UR10_CASES)},
+        "intervals": {},
+    }
+    grids = {"bf": np.r_[0.0, np.logspace(0, 4, 25)], "kp2": np.r_[0.0, np.logspace(-2, 3, 25)],
+             "bv0": np.r_[0.0, np.logspace(0, 4, 25)]}
+    for c in UR10_CASES:
+        stab["intervals"][c] = {}
+        for ke in UR10_KE[c.split("-")[1]][::2]:
+            s_ke = load_scenario(c, {"environment.stiffness": ke})
+            stab["intervals"][c][ke] = {k: stable_intervals(s_ke, k, g, refine=25) for k, g in grids.items()}
     summary = {
         "semidamp_version": __version__,
         "generated": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
@@ -255,6 +279,7 @@ def reproduce(out: Path | str, *, progress: bool = True) -> dict[str, Any]:
         "disagreements": sweeps,
         "lambda_sweep": [{"lam": v, **{k: r[k] for k in SWEEP_METRICS}, "success": r["success"]}
                          for v, r in zip(LAMBDA_SWEEP, lam)],
+        "stability": stab,
         "ur10": {
             "cases": {c: {"ideal": base[c], "real": base[c + "-real"]} for c in UR10_CASES},
             "ke_sweep": {c: [{"k_e": k, "converges": _converges(m), **{x: m[x] for x in UR10_KEYS}}
@@ -461,6 +486,47 @@ def _markdown(summary: dict[str, Any], figs: dict[str, str], results: dict[str, 
         w(f"| {c} | " + " | ".join(
             (f"settles in {_fmt(r['settling_time_s'])} s" if r["converges"] else "no convergence")
             + f", peak {_fmt(r['peak_force_N'])} N" for r in rows) + " |")
+    w("")
+    S = summary["stability"]
+    w("## Stability of the linear modes")
+    w("")
+    w("Each linear mode is analysed exactly: the continuous closed loop by its eigenvalues, the "
+      "sampled loops by the zero-order-hold (or speed-mode) discretisation with the actuator's lag "
+      "and delay; contact modes with b_v frozen at 21 values over [0, min(λ·x_fd, b_v,max)]. "
+      "`stable` requires every mode stable over the whole b_v range, which is conservative for "
+      "λ > 0: the closed loop passes through large b_v only briefly.")
+    w("")
+    w("![stability map](stability_map.png)")
+    w("")
+    w("Largest stable control period (sampled force mode, every T' ≤ T stable): " + "; ".join(
+        f"`{n}` {_fmt(t)} s" for n, t in S["largest_stable_T"].items()) + ".")
+    w("")
+    w("Stable k_e range of each UR10 case at T = 0.01 s (scan 1 N/m … 1e7 N/m, edges refined):")
+    w("")
+    for c, iv in S["ur10_stable_ke"].items():
+        txt = ", ".join(f"[{_fmt(a)}, {_fmt(b) if math.isfinite(b) else '∞'}]" for a, b in iv) or "empty"
+        w(f"- `{c}`: {txt} N/m")
+    w("")
+    w("Stable intervals of b_f, k_p2 and λ·x_fd (others as in the case), for several k_e:")
+    w("")
+    w("| case | k_e [N/m] | b_f | k_p2 | λ·x_fd |")
+    w("|---|---|---|---|---|")
+    for c, per in S["intervals"].items():
+        for ke, iv in per.items():
+            cell = {k: (", ".join(f"[{_fmt(a)}, {_fmt(b) if math.isfinite(b) else '∞'}]" for a, b in v) or "empty")
+                    for k, v in iv.items()}
+            w(f"| {c} | {_fmt(float(ke))} | {cell['bf']} | {cell['kp2']} | {cell['bv0']} |")
+    w("")
+    w("The paper's conditions, evaluated in SI units (they mix N/m with N·s/m and kg, so a change "
+      "of units can change a verdict; they do not enter `stable`):")
+    w("")
+    conds = [(c["condition"], c["at"]) for c in next(iter(S["verdicts"].values()))["paper_conditions"]]
+    w("| scenario | stable (exact) | " + " | ".join(f"{a} at {b}" for a, b in conds) + " |")
+    w("|---|---|" + "---|" * len(conds))
+    for n, v in S["verdicts"].items():
+        w(f"| `{n}` | {'yes' if v['stable'] else 'no'} | " + " | ".join(
+            f"{'holds' if c['holds'] else 'fails'} ({_fmt(c['lhs'], 3)} vs {_fmt(c['rhs'], 3)})"
+            for c in v["paper_conditions"]) + " |")
     w("")
     w("## λ sweep (paper-fig8, b_f = 1)")
     w("")
