@@ -2,6 +2,11 @@ import os
 
 import matplotlib
 import pytest
+from hypothesis import settings
+
+# deterministic property tests: the same examples on every run and machine
+settings.register_profile("semidamp", derandomize=True, print_blob=True)
+settings.load_profile("semidamp")
 
 matplotlib.use("Agg")
 os.environ.setdefault("MPLBACKEND", "Agg")
