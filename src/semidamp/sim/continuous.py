@@ -16,7 +16,7 @@ import numpy as np
 from scipy.integrate import DOP853, OdeSolution
 
 from ..control.base import Law
-from .common import GuardSet, event_record, snap
+from .common import GuardSet, cross
 from .events import find_first_crossing
 from .linear import continuous_matrix, expm, power_orbit, spectral_radius2
 from .result import Event, Segment
@@ -229,25 +229,19 @@ def run_continuous(scenario, controller, contact, plant, learning) -> tuple[list
                 learning.tick(t)
             continue
         te, gi = hit
-        g = gs.guards[gi]
-        xe, ve = float(Z[-1, 0]), float(Z[-1, 1])
-        residual = g.value(xe, ve)
-        xe, ve = snap(g, xe, ve)
-        seg.z[-1, 0], seg.z[-1, 1] = xe, ve      # both limits of the event lie on the guard
         signs = list(signs)
-        signs[gi] = -signs[gi]
-        events.append(event_record(g, signs[gi], te, xe, ve, residual))
-        if len(events) >= sim.max_events:
-            return segments, events, False, f"stopped after {len(events)} events at t={te:.6g} s (sim.max_events)"
+        xe, ve, fail = cross(gs.guards, gi, signs, te, float(Z[-1, 0]), float(Z[-1, 1]), events, learning,
+                             sim.max_events)
+        seg.z[-1, 0], seg.z[-1, 1] = xe, ve      # both limits of the event lie on the guard
+        if fail:
+            return segments, events, False, fail
         stuck = stuck + 1 if te <= t else 0
         if stuck > 3:
-            return segments, events, False, (f"chattering on guard '{g.name}' at t={te:.6g} s "
+            return segments, events, False, (f"chattering on guard '{gs.guards[gi].name}' at t={te:.6g} s "
                                              "(sliding motion along a switching surface is not supported)")
         t, x, v = te, xe, ve
         if t >= t_end:
             break
-        if events[-1].kind == "contact" and learning.estimator is not None:
-            learning.start(te)                   # the first sample is the touch itself
-            if learning.due(te):
-                learn(te, xe, ve)
+        if events[-1].kind == "contact" and learning.estimator is not None and learning.due(te):
+            learn(te, xe, ve)                    # the first sample is the touch itself
     return segments, events, success, message
