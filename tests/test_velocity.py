@@ -1,6 +1,5 @@
 """The UR10 speed-mode loop: closed forms, actuator effects, scenarios, bad settings."""
 
-import math
 
 import numpy as np
 import pytest

@@ -75,7 +75,8 @@ def cmd_simulate(args) -> int:
     metrics = contact_metrics(result)
     est = estimator_metrics(result)
     payload = {"scenario": scenario.name, "success": result.success, "message": result.message, **metrics,
-               "estimator": {k: est[k] for k in ("method", "k", "b", "converged_s")}}
+               "estimator": {k: est[k] for k in ("method", "k", "b", "converged_s")},
+               "sensor_dropouts": result.extras.get("sensor_dropouts", {})}
     if args.log:
         write_log(result, args.log)
     if args.plot:

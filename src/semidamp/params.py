@@ -479,12 +479,6 @@ class ActuatorParams:
             raise ParameterError("actuator.delay", self.delay, "must be a non-negative integer (periods)")
 
 
-def section_fields(cls: type) -> tuple[str, ...]:
-    """Names of the fields of a parameter dataclass (its configuration keys)."""
-    return tuple(f.name for f in fields(cls))
-
-
-
 @dataclass(frozen=True)
 class Scenario:
     """A complete, validated simulation case.

@@ -17,12 +17,13 @@ units (N/m with N·s/m and kg), so they do not enter ``stable``.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 from scipy.linalg import expm
 
-from ..scenarios import scenario_from_dict
+from ..plant import make_plant
 
 __all__ = ["stability", "mode_matrices", "paper_conditions", "stable_intervals", "stable_ke_range",
            "largest_stable_period", "spectral_map", "BV_POINTS"]
@@ -64,8 +65,7 @@ def mode_matrices(scn, contact: bool, bv: float = 0.0) -> tuple[str, np.ndarray]
                 Phi[3 + i] = np.eye(n)[3 + i - 1]
         return "discrete", Phi
     ke, be = (e.stiffness, e.damping) if contact else (0.0, 0.0)
-    A = np.array([[0.0, 1.0], [-ke / p.mass, -(p.friction + be) / p.mass]])
-    B = np.array([[0.0], [1.0 / p.mass]])
+    A, B = make_plant(p).state_matrices(ke, be)
     if contact:
         K = np.array([[-c.kp2 * ke, -c.kp2 * be - c.bf - bv]])
     else:
@@ -73,9 +73,7 @@ def mode_matrices(scn, contact: bool, bv: float = 0.0) -> tuple[str, np.ndarray]
     if T == 0:
         return "continuous", A + B @ K
     # zero-order hold: expm of [[A, B], [0, 0]] T
-    Z = np.zeros((3, 3))
-    Z[:2, :2], Z[:2, 2:] = A, B
-    E = expm(Z * T)
+    E = expm(make_plant(p).held_input_matrix(ke, be) * T)
     return "discrete", E[:2, :2] + E[:2, 2:] @ K
 
 
@@ -142,15 +140,13 @@ def stability(scenario) -> dict[str, Any]:
 
 
 def _with(scenario, **overrides):
-    """A copy of the scenario with dotted-key overrides (validated)."""
-    d = scenario.to_dict()
-    meta = {"name": d.pop("name"), "description": d.pop("description")}
+    """A copy of the scenario with ``section__name=value`` overrides (validated again by
+    the frozen dataclasses)."""
+    sections: dict[str, dict[str, Any]] = {}
     for key, value in overrides.items():
         section, name = key.split("__")
-        d[section][name] = value
-    d["trajectory"]["coefficients"] = tuple(d["trajectory"]["coefficients"])
-    d["scenario"] = meta
-    return scenario_from_dict(d)
+        sections.setdefault(section, {})[name] = value
+    return replace(scenario, **{s: replace(getattr(scenario, s), **kv) for s, kv in sections.items()})
 
 
 def _margin(scenario) -> float:

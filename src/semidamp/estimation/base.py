@@ -7,7 +7,6 @@ hot path), so one update costs microseconds and fits a 1 kHz loop.
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple, Protocol, runtime_checkable
 
 __all__ = ["Estimate", "Estimator", "EstimatorBase", "valid_sample"]

@@ -127,5 +127,4 @@ class LSEstimator(EstimatorBase):
         if S[0] > 0.0 and S[2] > 0.0:  # reciprocal condition of the scaled (correlation) matrix
             r = abs(S[1]) / math.sqrt(S[0] * S[2])
             well = (1.0 - r) / (1.0 + r) > 1e-8
-        self._est = Estimate(k, b, well, self._est.n_updates + 1)
-        return self._est
+        return self._publish(k, b, well)

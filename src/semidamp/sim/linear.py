@@ -15,7 +15,7 @@ from scipy.linalg import expm
 
 from ..control.base import Law
 
-__all__ = ["continuous_matrix", "held_input_matrix", "power_orbit", "shift_polynomial",
+__all__ = ["continuous_matrix", "power_orbit", "shift_polynomial",
            "spectral_radius2", "expm"]
 
 
@@ -43,13 +43,6 @@ def continuous_matrix(mass: float, friction: float, law: Law, ke: float, be: flo
     for k in range(1, len(q)):
         A[2 + k, 2 + k - 1] = k  # d/dτ τ^k = k τ^(k−1)
     return A
-
-
-def held_input_matrix(mass: float, friction: float, ke: float, be: float) -> np.ndarray:
-    """Augmented A for z = [x, ẋ, u] with u = F_c held: M ẍ = u − b ẋ − (k x + b_e ẋ)."""
-    return np.array([[0.0, 1.0, 0.0],
-                     [-ke / mass, -(friction + be) / mass, 1.0 / mass],
-                     [0.0, 0.0, 0.0]])
 
 
 def spectral_radius2(A: np.ndarray) -> float:

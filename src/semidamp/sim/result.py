@@ -198,6 +198,8 @@ class SimResult:
     force_desired : float
         F_d [N] of the run.
     scenario : Scenario
+    extras : dict
+        Other counters of the run, e.g. ``sensor_dropouts`` (dropped samples per channel).
     """
 
     t: np.ndarray

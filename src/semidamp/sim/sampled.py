@@ -16,7 +16,7 @@ import numpy as np
 from ..control.base import Measurement
 from .common import GuardSet, cross
 from .events import find_first_crossing
-from .linear import expm, held_input_matrix, spectral_radius2
+from .linear import expm, spectral_radius2
 from .result import Event, Segment
 
 __all__ = ["run_sampled"]
@@ -25,9 +25,9 @@ __all__ = ["run_sampled"]
 class _Region:
     """Cached propagators of one plant region for the sub-step h."""
 
-    def __init__(self, mass, friction, ke, be, h):
-        self.ke, self.be, self.mass, self.friction = ke, be, mass, friction
-        self.A = held_input_matrix(mass, friction, ke, be)
+    def __init__(self, plant, ke, be, h):
+        self.ke, self.be, self.mass, self.friction = ke, be, plant.mass, plant.friction
+        self.A = plant.held_input_matrix(ke, be)
         self.h = h
         self.phi = expm(self.A * h)
         p = self.phi
@@ -75,11 +75,10 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
     gs = GuardSet.build(contact.guards(), ())
     guards = gs.guards
     signs = gs.initial_signs(x, v)
-    M, b = plant.mass, plant.friction
 
     # sub-step: at most a quarter of the fastest time scale of any region (the output
     # grid of a sampled run is the samples, the events and these sub-steps)
-    rho = max(spectral_radius2(held_input_matrix(M, b, k, c)) for k, c in
+    rho = max(spectral_radius2(plant.held_input_matrix(k, c)) for k, c in
               {contact.piece(tuple(s)) for s in ([1] * len(guards), [-1] * len(guards), [1] + [-1] * (len(guards) - 1))})
     m = max(1, math.ceil(T * rho / 0.25 - 1e-9))
     h = T / m
@@ -89,7 +88,7 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
         key = contact.piece(tuple(sgn))
         r = cache.get(key)
         if r is None:
-            r = cache[key] = _Region(M, b, key[0], key[1], h)
+            r = cache[key] = _Region(plant, key[0], key[1], h)
         return r
 
     segments: list[Segment] = []
