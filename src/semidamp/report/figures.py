@@ -13,6 +13,14 @@ import numpy as np  # noqa: E402
 __all__ = ["plot_run", "plot_paper_figure", "plot_comparison", "plot_sweep", "plot_estimates", "plot_learning", "plot_cases", "plot_stability_map"]
 
 
+def _finish(fig, path, title: str) -> None:
+    """Title, lay out, save as PNG and release a figure."""
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def _contact_window(result) -> tuple[float, float] | None:
     ev = [e.t for e in result.events if e.kind == "contact"]
     if not ev:
@@ -46,10 +54,7 @@ def plot_run(result, path, *, title: str = "") -> None:
     axes[1, 0].legend(loc="best", fontsize=8)
     if win:
         axes[0, 1].set_title("zoom at first contact", fontsize=9)
-    fig.suptitle(f"{title}{'' if result.success else '  (FAILED: ' + result.message + ')'}")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, path, f"{title}{'' if result.success else '  (FAILED: ' + result.message + ')'}")
 
 
 def plot_paper_figure(result, path, *, title: str, damping: bool = False) -> None:
@@ -73,10 +78,7 @@ def plot_paper_figure(result, path, *, title: str, damping: bool = False) -> Non
             a.grid(alpha=0.3)
     axes[0, 0].set_title("whole run", fontsize=9)
     axes[0, 1].set_title("zoom at first contact", fontsize=9)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, path, title)
 
 
 def plot_comparison(results: dict, path, *, title: str) -> None:
@@ -93,10 +95,7 @@ def plot_comparison(results: dict, path, *, title: str) -> None:
     for a in axes:
         a.grid(alpha=0.3)
         a.legend(fontsize=8)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, path, title)
 
 
 def plot_sweep(xs: Sequence[float], series: dict[str, Sequence[float | None]], path, *,
@@ -115,10 +114,7 @@ def plot_sweep(xs: Sequence[float], series: dict[str, Sequence[float | None]], p
         if logx:
             a.set_xscale("symlog", linthresh=min([x for x in xs if x > 0], default=1.0))
     axes[-1, 0].set_xlabel(xlabel)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, path, title)
 
 
 def plot_estimates(histories: dict, path, *, title: str, truth: tuple[float, float] | None = None,
@@ -145,10 +141,7 @@ def plot_estimates(histories: dict, path, *, title: str, truth: tuple[float, flo
     for a in axes:
         a.grid(alpha=0.3)
     axes[0].legend(fontsize=7, ncol=2)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, path, title)
 
 
 def plot_learning(series: dict, path, *, title: str, ylabel: str, truth: float | None = None,
@@ -169,10 +162,7 @@ def plot_learning(series: dict, path, *, title: str, ylabel: str, truth: float |
     ax.set_xlabel("t [s]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, path, title)
 
 
 def plot_cases(results: dict, path, *, title: str) -> None:
@@ -193,10 +183,7 @@ def plot_cases(results: dict, path, *, title: str) -> None:
     for a in axes:
         a.grid(alpha=0.3)
         a.legend(fontsize=7)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, path, title)
 
 
 def plot_stability_map(maps: dict, periods, stiffnesses, path, *, title: str) -> None:
@@ -213,7 +200,4 @@ def plot_stability_map(maps: dict, periods, stiffnesses, path, *, title: str) ->
         ax.set_ylabel("T [s]")
         ax.set_title(label, fontsize=9)
         fig.colorbar(im, ax=ax, label="log10 spectral radius (black: ρ = 1)")
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, path, title)

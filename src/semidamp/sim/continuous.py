@@ -203,7 +203,7 @@ def run_continuous(scenario, controller, contact, plant, learning) -> tuple[list
         ke, be = contact.piece(csigns)
         in_contact = signs[0] > 0
         if law.linear:
-            A = continuous_matrix(plant.mass, plant.friction, law, ke, be, t)
+            A = continuous_matrix(plant, law, ke, be, t)
             z0 = np.zeros(A.shape[0])
             z0[0], z0[1], z0[2] = x, v, 1.0
             h = _grid_step(spectral_radius2(A), sim.output_step)

@@ -27,22 +27,22 @@ def shift_polynomial(coefficients, t0: float) -> np.ndarray:
     return np.array([sum(math.comb(i, j) * c[i] * t0 ** (i - j) for i in range(j, n)) for j in range(n)])
 
 
-def continuous_matrix(mass: float, friction: float, law: Law, ke: float, be: float, t0: float) -> np.ndarray:
+def continuous_matrix(plant, law: Law, ke: float, be: float, t0: float) -> np.ndarray:
     """Augmented A of the continuous closed loop in one linear region.
 
-    Closed loop, eq. (1) with F = F_e = k x + b ẋ measured ideally:
-    M ẍ = p(t) + (k_x + (k_F − 1) k) x + (k_v + (k_F − 1) b − b_plant − b_v0) ẋ.
+    The plant's (A, B) (eq. 1 with F_e = k x + b ẋ) closed by the law with F measured
+    ideally: F_c = p(t) + (k_x + k_F k) x + (k_v + k_F b − b_v0) ẋ (eqs. 3, 9).
     """
+    A, B = plant.state_matrices(ke, be)
     q = shift_polynomial(law.offset, t0)
     n = 2 + len(q)
-    A = np.zeros((n, n))
-    A[0, 1] = 1.0
-    A[1, 0] = (law.kx + (law.kF - 1.0) * ke) / mass
-    A[1, 1] = (law.kv + (law.kF - 1.0) * be - friction - law.bv0) / mass
-    A[1, 2:] = q / mass
+    Z = np.zeros((n, n))
+    K = np.array([[law.kx + law.kF * ke, law.kv + law.kF * be - law.bv0]])
+    Z[:2, :2] = A + B @ K
+    Z[:2, 2:] = B @ q[None, :]
     for k in range(1, len(q)):
-        A[2 + k, 2 + k - 1] = k  # d/dτ τ^k = k τ^(k−1)
-    return A
+        Z[2 + k, 2 + k - 1] = k  # d/dτ τ^k = k τ^(k−1)
+    return Z
 
 
 def spectral_radius2(A: np.ndarray) -> float:
