@@ -14,6 +14,7 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	$(BIN)/semidamp reproduce --out out/
+	$(BIN)/python -m tests.golden_check out/metrics.json
 
 test: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q

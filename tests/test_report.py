@@ -75,3 +75,11 @@ def test_report_verdicts_match_the_faithful_simulation(report):
     assert v["fig5-peak-40"]["verdict"] == "holds"
     assert v["fig4-release"]["verdict"] == "fails" and v["fig4-release"]["measured"] is None
     assert v["fig5-converges-1.2"]["measured"] < 1.01
+
+
+def test_reproduce_matches_the_golden_metrics(report):
+    """Issue 8: the redesign changes nothing a user sees (see tests/golden_check.py)."""
+    from .golden_check import differences
+    out, _ = report
+    violations, moved = differences(json.loads((out / "metrics.json").read_text()))
+    assert violations == [], f"{len(violations)} differences, first: {violations[:5]}"
