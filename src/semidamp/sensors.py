@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Channel", "SensorSuite", "filter_alpha", "make_sensors"]
+__all__ = ["Channel", "SensorSuite", "SampleNoise", "filter_alpha", "make_sensors"]
 
 
 def filter_alpha(cutoff: float, period: float) -> float:
@@ -171,3 +171,24 @@ def make_sensors(p) -> SensorSuite:
                              delay=getattr(p, f"{name}_delay"), cutoff=getattr(p, f"{name}_cutoff"),
                              dropout=getattr(p, f"{name}_dropout"), rng=rng))
     return SensorSuite(*chans, velocity_source=p.velocity_source)
+
+
+class SampleNoise:
+    """Seeded Gaussian force noise [N] added to the estimator's samples in a
+    continuous-time loop (a simulation-only injection; "1 % noise" is σ = 0.01·F_d).
+
+    Parameters
+    ----------
+    sigma : float
+        Standard deviation [N], >= 0 (0: no noise).
+    seed : int
+        Seed of the generator.
+    """
+
+    def __init__(self, sigma: float, seed: int) -> None:
+        self.sigma = float(sigma)
+        self.rng = np.random.default_rng(seed)
+
+    def __call__(self) -> float:
+        """One noise sample [N]."""
+        return float(self.rng.normal(0.0, self.sigma)) if self.sigma > 0 else 0.0

@@ -1,13 +1,20 @@
 """Stability of each linear mode of a scenario, before anything runs on a robot.
 
-For each mode (free motion; contact with the virtual damping b_v frozen at values
-over [0, min(λ·x_fd, b_v,max)]) the closed loop is linear:
+The loop is read from the controller object's own description (``guards()`` and
+``law(signs)``, :mod:`semidamp.closedloop`), so a new controller is analysed exactly as
+it is simulated. For each mode (free motion; contact with the virtual damping b_v
+frozen at values over [0, b_v at first touch] = [0, min(λ·x_fd, b_v,max)]) the closed
+loop is linear:
 
 - continuous control: ṡ = A_cl s, stable when every eigenvalue has Re < 0;
 - sampled force mode (zero-order hold at T): s_{k+1} = (A_d + B_d K) s_k;
-- speed mode (section 5.2): the admittance v_cmd,k = v_cmd,k−1 + T(F_c − F)/M, the
-  command delay (a shift register) and the first-order lag τ, in the state
-  [x, v, v_cmd,k−1, q₁..q_d]; stable when the spectral radius is < 1.
+- speed mode (section 5.2): the :class:`~semidamp.control.speed.SpeedMode` recursion
+  v_cmd,k = v_cmd,k−1 + T(F_c − F)/M with its command delay (a shift register) and the
+  robot's first-order lag τ, in the state [x, v, v_cmd,k−1, q₁..q_d]; stable when the
+  spectral radius is < 1.
+
+A controller's internal state (:class:`~semidamp.control.base.StateBlock`) joins the
+state vector.
 
 The paper's conditions (eq. 12, eq. 14's sign condition, eq. 42 and the λ bounds of
 section 5.1) are evaluated at x = 0 and x = x_fd and reported with both sides; they mix
@@ -21,60 +28,75 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
-from scipy.linalg import expm
 
+from ..closedloop import continuous_matrix, sampled_matrix, speed_matrix
+from ..control import make_controller, make_speed_mode
+from ..control.base import Law, PiecewiseAffine
+from ..control.speed import SpeedMode
 from ..plant import make_plant
 
-__all__ = ["stability", "mode_matrices", "paper_conditions", "stable_intervals", "stable_ke_range",
+__all__ = ["stability", "mode_matrices", "mode_laws", "paper_conditions", "stable_intervals", "stable_ke_range",
            "largest_stable_period", "spectral_map", "BV_POINTS"]
 
 #: Number of frozen b_v values per contact mode.
 BV_POINTS = 21
 
 
-def _gains(scn, contact: bool, bv: float) -> tuple[float, float]:
-    """F_c − F as gx·x + gv·ẋ (+ constants) in one region (ideal measurement)."""
-    c, e = scn.controller, scn.environment
-    if contact:
-        return -(1 + c.kp2) * e.stiffness, -(1 + c.kp2) * e.damping - c.bf - bv
-    return -c.kp1, -c.kd
+def _region_law(controller, x: float) -> Law:
+    """The law of the region a controller is in at rest at position x [m]."""
+    if not isinstance(controller, PiecewiseAffine):
+        raise TypeError(f"{type(controller).__name__} does not describe its law (guards(), law()): "
+                        "its stability cannot be analysed")
+    return controller.law(tuple(g.sign(x, 0.0) for g in controller.guards()))
 
 
-def mode_matrices(scn, contact: bool, bv: float = 0.0) -> tuple[str, np.ndarray]:
-    """("continuous" | "discrete", closed-loop matrix) of one linear mode."""
-    c, e, p, act = scn.controller, scn.environment, scn.plant, scn.actuator
-    T = c.period
-    if act.mode == "velocity":
-        M = c.mass
-        gx, gv = _gains(scn, contact, bv)
-        d = act.delay
-        a = math.exp(-T / act.lag) if act.lag > 0 else 0.0
-        phi = act.lag * (1.0 - a)
-        n = 3 + d
-        # v_cmd,k = c + (T/M)(gx x + gv v) ; state [x, v, c, q1..qd]
-        vcmd = np.zeros(n)
-        vcmd[0], vcmd[1], vcmd[2] = T * gx / M, T * gv / M, 1.0
-        vref = vcmd if d == 0 else np.eye(n)[3 + d - 1]
-        Phi = np.zeros((n, n))
-        Phi[0] = np.eye(n)[0] + T * vref + phi * (np.eye(n)[1] - vref)      # x_{k+1}
-        Phi[1] = a * np.eye(n)[1] + (1.0 - a) * vref                          # v_{k+1}
-        Phi[2] = vcmd                                                         # c_{k+1} = v_cmd,k
-        if d:
-            Phi[3] = vcmd
-            for i in range(1, d):
-                Phi[3 + i] = np.eye(n)[3 + i - 1]
-        return "discrete", Phi
+def _controller(scn, controller):
+    if controller is not None:
+        return controller.inner if isinstance(controller, SpeedMode) else controller
+    return make_controller(scn)
+
+
+def mode_laws(scn, controller=None) -> tuple[Law, Law, float]:
+    """(free law, contact law at first touch, b_v there [N·s/m]) of a controller.
+
+    The free mode is the region at x = −x_fd, the contact mode the region at x = 0⁺
+    (first touch), where b_v (eq. 9) is largest on the way to x_fd; contact modes are
+    analysed with b_v frozen over [0, that value].
+    """
+    ctrl = _controller(scn, controller)
+    free = _region_law(ctrl, -scn.x_fd)
+    touch = _region_law(ctrl, 0.0)
+    bv_top = float(touch.damping(0.0)) if (touch.bv1 != 0.0 or touch.bv0 != 0.0) else 0.0
+    return free, touch, bv_top
+
+
+def mode_matrices(scn, contact: bool, bv: float = 0.0, controller=None) -> tuple[str, np.ndarray]:
+    """("continuous" | "discrete", closed-loop matrix) of one linear mode.
+
+    Parameters
+    ----------
+    scn : Scenario
+    contact : bool
+        Contact mode (b_v frozen at ``bv``) or free motion.
+    bv : float
+        Frozen virtual damping [N·s/m] of the contact mode.
+    controller : Controller, optional
+        A controller that describes its law (``guards()``, ``law()``); default the
+        scenario's hybrid controller with the true k_e.
+    """
+    e, act = scn.environment, scn.actuator
+    T = scn.controller.period
+    free, touch, _ = mode_laws(scn, controller)
+    law = replace(touch, bv0=float(bv), bv1=0.0, xc=0.0) if contact else free
     ke, be = (e.stiffness, e.damping) if contact else (0.0, 0.0)
-    A, B = make_plant(p).state_matrices(ke, be)
-    if contact:
-        K = np.array([[-c.kp2 * ke, -c.kp2 * be - c.bf - bv]])
-    else:
-        K = np.array([[-c.kp1, -c.kd]])
+    plant = make_plant(scn.plant)
+    if act.mode == "velocity":
+        speed = controller if isinstance(controller, SpeedMode) else make_speed_mode(scn, _controller(scn, controller))
+        return "discrete", speed_matrix(speed, law, ke, be, act.lag)
     if T == 0:
-        return "continuous", A + B @ K
-    # zero-order hold: expm of [[A, B], [0, 0]] T
-    E = expm(make_plant(p).held_input_matrix(ke, be) * T)
-    return "discrete", E[:2, :2] + E[:2, 2:] @ K
+        n = 2 + (0 if law.state is None else law.state.size)
+        return "continuous", continuous_matrix(plant, law, ke, be, 0.0)[:n, :n]
+    return "discrete", sampled_matrix(plant, law, ke, be, T)
 
 
 def _assess(kind: str, Phi: np.ndarray) -> dict[str, Any]:
@@ -113,8 +135,12 @@ def paper_conditions(scn) -> list[dict[str, Any]]:
     return out
 
 
-def stability(scenario) -> dict[str, Any]:
+def stability(scenario, controller=None) -> dict[str, Any]:
     """Stability of every linear mode of a scenario.
+
+    The loop is read from the controller's own description (``guards()``, ``law()``;
+    :mod:`semidamp.closedloop`): ``controller`` (default: the scenario's hybrid
+    controller) may be any controller that describes its law.
 
     Returns
     -------
@@ -124,14 +150,13 @@ def stability(scenario) -> dict[str, Any]:
         ``kind``, ``modes`` (per-mode detail: free motion, and contact at each frozen
         b_v) and ``paper_conditions`` (reported, not part of ``stable``).
     """
-    c = scenario.controller
-    bv_top = min(c.lam * scenario.x_fd, c.bv_max) if c.lam > 0 else 0.0
+    bv_top = mode_laws(scenario, controller)[2]
     bvs = np.linspace(0.0, bv_top, BV_POINTS) if bv_top > 0 else np.array([0.0])
     modes = []
-    kind, Phi = mode_matrices(scenario, False)
+    kind, Phi = mode_matrices(scenario, False, controller=controller)
     modes.append({"mode": "free", "b_v": None, **_assess(kind, Phi)})
     for bv in bvs:
-        kind, Phi = mode_matrices(scenario, True, float(bv))
+        kind, Phi = mode_matrices(scenario, True, float(bv), controller=controller)
         modes.append({"mode": "contact", "b_v": float(bv), **_assess(kind, Phi)})
     stable = all(m["stable"] for m in modes)
     rho = max(m["spectral_radius"] for m in modes) if kind == "discrete" else None

@@ -4,14 +4,18 @@ from __future__ import annotations
 
 from ..params import Scenario
 from ..trajectory import make_trajectory
-from .base import CONTACT, FREE, MODE_NAMES, Command, Controller, Guard, Law, Measurement, PiecewiseController
+from .base import (CONTACT, FREE, Command, Controller, Guard, Law, Measurement, PiecewiseAffine,
+                   PiecewiseController, StateBlock)
 from .force import ForceController, SemiActiveForceController
 from .hybrid import HybridController
+from .learning import Learning
 from .position import PositionController
+from .speed import SpeedMode
 
 __all__ = ["Command", "Controller", "Guard", "Law", "Measurement", "PiecewiseController",
            "PositionController", "ForceController", "SemiActiveForceController",
-           "HybridController", "make_controller", "FREE", "CONTACT", "MODE_NAMES"]
+           "HybridController", "SpeedMode", "Learning", "PiecewiseAffine", "StateBlock",
+           "make_controller", "make_speed_mode", "FREE", "CONTACT"]
 
 
 def make_controller(scenario: Scenario, *, stiffness: float | None = None) -> HybridController:
@@ -28,3 +32,11 @@ def make_controller(scenario: Scenario, *, stiffness: float | None = None) -> Hy
     k = scenario.environment.stiffness if stiffness is None else stiffness
     force = SemiActiveForceController(c.force_desired, c.kp2, c.bf, c.lam, c.bv_max, k)
     return HybridController(pos, force)
+
+
+def make_speed_mode(scenario: Scenario, controller) -> SpeedMode:
+    """The speed mode of a scenario (section 5.2) around a force ``controller``:
+    M = ``controller.mass``, T = ``controller.period``, ``actuator.max_speed`` and
+    ``actuator.delay``."""
+    c, act = scenario.controller, scenario.actuator
+    return SpeedMode(controller, c.mass, c.period, max_speed=act.max_speed, delay=act.delay)

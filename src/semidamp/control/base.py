@@ -19,12 +19,12 @@ from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Guard", "Law", "Measurement", "Command", "Controller", "PiecewiseController",
-           "FREE", "CONTACT", "MODE_NAMES", "SURFACE"]
+__all__ = ["Guard", "Law", "StateBlock", "Measurement", "Command", "Controller", "PiecewiseAffine",
+           "PiecewiseController",
+           "FREE", "CONTACT", "SURFACE"]
 
 #: Controller mode codes (the ``mode`` array of a result).
 FREE, CONTACT = 0, 1
-MODE_NAMES = ("free", "contact")
 
 
 @dataclass(frozen=True)
@@ -65,6 +65,49 @@ SURFACE = Guard(cx=1.0, cv=0.0, c0=0.0, name="surface")
 
 
 @dataclass(frozen=True)
+class StateBlock:
+    """A controller's internal linear state ξ (n values) in one region.
+
+    With the measurement y = [x, ẋ, F]:
+
+    - ``period == 0`` (continuous time): ξ̇ = A ξ + B y + e;
+    - ``period == T > 0`` (updated once per sample): ξ_{k+1} = A ξ_k + B y_k + e;
+
+    and the region's command adds C ξ to the :class:`Law`'s static part.
+
+    Parameters
+    ----------
+    A : tuple of tuple of float
+        n × n state matrix [1/s, or - per sample].
+    B : tuple of tuple of float
+        n × 3 input matrix over (x, ẋ, F).
+    C : tuple of float
+        Output row [N per unit of ξ].
+    e : tuple of float
+        Constant input (n values).
+    period : float
+        0 for continuous-time state, else the sample period T [s] it is updated at.
+    """
+
+    A: tuple[tuple[float, ...], ...]
+    B: tuple[tuple[float, ...], ...]
+    C: tuple[float, ...]
+    e: tuple[float, ...]
+    period: float = 0.0
+
+    @property
+    def size(self) -> int:
+        """n, the number of internal states."""
+        return len(self.C)
+
+    def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(A, B, C, e) as arrays of shapes (n, n), (n, 3), (1, n), (n,)."""
+        n = self.size
+        return (np.array(self.A, dtype=float).reshape(n, n), np.array(self.B, dtype=float).reshape(n, 3),
+                np.array(self.C, dtype=float).reshape(1, n), np.array(self.e, dtype=float).reshape(n))
+
+
+@dataclass(frozen=True)
 class Law:
     """Control force in one region: F_c = p(t) + k_x x + k_v ẋ + k_F F − b_v(x) ẋ.
 
@@ -82,6 +125,8 @@ class Law:
         Virtual damping b_v(x) = b_v0 + b_v1 (x − x_c) [N·s/m], [N·s/m²], [m].
     mode : int
         :data:`FREE` or :data:`CONTACT`.
+    state : StateBlock or None
+        The controller's internal linear state in this region (None: a static law).
     """
 
     offset: tuple[float, ...]
@@ -92,11 +137,17 @@ class Law:
     bv1: float = 0.0
     xc: float = 0.0
     mode: int = FREE
+    state: StateBlock | None = None
 
     @property
     def linear(self) -> bool:
         """True when the law is affine in the state (b_v does not depend on x)."""
         return self.bv1 == 0.0
+
+    def feedback(self, ke: float, be: float) -> tuple[float, float]:
+        """(K_x, K_v) of the static part of F_c in closed loop with F = ke x + be ẋ and
+        b_v frozen at b_v0: F_c = p(t) + K_x x + K_v ẋ (+ C ξ) [N/m, N·s/m] (eqs. 3, 9)."""
+        return self.kx + self.kF * ke, self.kv + self.kF * be - self.bv0
 
     def offset_at(self, t: float) -> float:
         """p(t) [N] (Horner's rule)."""
@@ -138,38 +189,58 @@ class Measurement(NamedTuple):
 
 
 class Command(NamedTuple):
-    """A controller output.
+    """A controller output: a force, or a velocity (speed mode), plus mode and damping.
 
     Parameters
     ----------
     force : float
-        Commanded force F_c [N].
+        Commanded force F_c [N]. A velocity command keeps here the force law's F_c that
+        it was integrated from.
     mode : int
         Active mode (:data:`FREE` or :data:`CONTACT`).
     damping : float
         Virtual damping b_v in use [N·s/m].
+    velocity : float or None
+        Commanded velocity [m/s] for a velocity-actuated robot (speed mode, see
+        :class:`~semidamp.control.speed.SpeedMode`); None for a force command.
     """
 
     force: float
     mode: int
     damping: float = 0.0
+    velocity: float | None = None
 
 
 @runtime_checkable
 class Controller(Protocol):
-    """Protocol shared by every controller (see module docstring)."""
+    """What every controller implements: a stateful object stepped once per sample.
+
+    The simulator, the robot loop and the twin only call these two methods.
+    """
 
     def reset(self) -> None:
         """Return to the initial state."""
+
+    def step(self, t: float, measurement: Measurement) -> Command:
+        """Compute the command for one measurement at time t [s]."""
+
+
+@runtime_checkable
+class PiecewiseAffine(Protocol):
+    """The optional description of a controller's closed loop.
+
+    A controller that also implements these two methods describes its law exactly:
+    switching surfaces, and one affine :class:`Law` per region (with an optional
+    internal linear state, see :class:`StateBlock`). The exact solvers, the stability
+    analysis (:mod:`semidamp.closedloop`) and batched kernels read the loop from it;
+    :meth:`Controller.step` must evaluate the same law.
+    """
 
     def guards(self) -> tuple[Guard, ...]:
         """The law's switching surfaces (may change when the controller is updated)."""
 
     def law(self, signs: tuple[int, ...]) -> Law:
         """The law valid where ``guards()[i]`` has sign ``signs[i]``."""
-
-    def step(self, t: float, measurement: Measurement) -> Command:
-        """Compute the command for one measurement."""
 
 
 class PiecewiseController:
@@ -194,10 +265,6 @@ class PiecewiseController:
     def law(self, signs: tuple[int, ...]) -> Law:  # pragma: no cover - overridden
         """The law valid in the region with these guard signs (subclasses define it)."""
         raise NotImplementedError(f"{type(self).__name__} must define law()")
-
-    def signs(self, x: float, xdot: float) -> tuple[int, ...]:
-        """Guard signs at a measured state (+1 where g >= 0)."""
-        return tuple([1 if g.cx * x + g.cv * xdot + g.c0 >= 0.0 else -1 for g in self.guards()])
 
     def step(self, t: float, measurement: Measurement) -> Command:
         """Evaluate the law of the measured region (see :class:`Law`)."""

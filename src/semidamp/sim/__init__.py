@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from ..contact import make_contact
-from ..control import make_controller
+from ..control import make_controller, make_speed_mode
+from ..control.learning import Learning
+from ..control.speed import SpeedMode
 from ..estimation import estimator_from_params
 from ..params import Scenario
 from ..plant import make_plant
-from ..sensors import make_sensors
-from .common import Learning
+from ..sensors import SampleNoise, make_sensors
 from .continuous import run_continuous
 from .result import Event, Segment, SimResult, assemble
 from .sampled import run_sampled
@@ -28,7 +29,8 @@ def simulate(scenario: Scenario, *, controller=None, estimator=None) -> SimResul
         mode or, with ``actuator.mode = "velocity"``, the UR10's speed mode.
     controller : Controller, optional
         Use this controller object instead of the scenario's hybrid controller (the
-        same objects run on a robot).
+        same objects run on a robot). In speed mode a force controller is wrapped in
+        the scenario's :class:`~semidamp.control.speed.SpeedMode`.
     estimator : Estimator, optional
         Use this estimator instead of the scenario's ``estimator.method``.
 
@@ -47,14 +49,17 @@ def simulate(scenario: Scenario, *, controller=None, estimator=None) -> SimResul
     else:
         ctrl = controller
     ctrl.reset()
-    learning = Learning(scenario, est, ctrl)
+    learning = Learning.from_scenario(scenario, est, ctrl)
     sensors = make_sensors(scenario.sensor)
     if scenario.actuator.mode == "velocity":
-        segments, events, success, message = run_velocity(scenario, ctrl, contact, plant, learning, sensors)
+        speed = ctrl if isinstance(ctrl, SpeedMode) else make_speed_mode(scenario, ctrl)
+        speed.reset(velocity=scenario.initial.velocity)       # the robot is already moving at ẋ0
+        segments, events, success, message = run_velocity(scenario, speed, contact, learning, sensors)
     elif scenario.controller.period > 0:
         segments, events, success, message = run_sampled(scenario, ctrl, contact, plant, learning, sensors)
     else:
-        segments, events, success, message = run_continuous(scenario, ctrl, contact, plant, learning)
+        noise = SampleNoise(scenario.sensor.force_noise, scenario.sensor.seed)
+        segments, events, success, message = run_continuous(scenario, ctrl, contact, plant, learning, noise)
     res = assemble(segments, events, success, message, scenario.controller.force_desired, scenario)
     res.set_estimates(learning.log, known=(scenario.environment.stiffness, scenario.environment.damping)
                       if est is None else None)

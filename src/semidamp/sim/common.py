@@ -1,16 +1,13 @@
-"""Pieces shared by the continuous and the sampled loop: guard sets and event records."""
+"""Pieces shared by every loop: guard sets, event records and the crossing handler."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-
-import numpy as np
 
 from ..control.base import SURFACE, Guard
 from .result import Event
 
-__all__ = ["GuardSet", "snap", "event_record", "cross", "Learning"]
+__all__ = ["GuardSet", "snap", "event_record", "cross", "diverged"]
 
 
 @dataclass
@@ -95,66 +92,13 @@ def cross(guards, gi: int, signs: list, te: float, xe: float, xdot_e: float, eve
     xs, vs = snap(g, xe, xdot_e)
     signs[gi] = -signs[gi]
     events.append(event_record(g, signs[gi], te, xs, vs, residual))
-    if learning.estimator is not None and events[-1].kind == "contact":
+    if events[-1].kind == "contact":
         learning.start(te)
     if len(events) >= max_events:
         return xs, vs, f"stopped after {len(events)} events at t={te:.6g} s (sim.max_events)"
     return xs, vs, None
 
 
-class Learning:
-    """The estimator in the loop: its sample clock, force noise, and the x_fd update.
-
-    The clock starts at the first contact (the first sample is the touch itself) and
-    then ticks every ``estimator.period``; a tick is used only in physical contact.
-    After every sample the controller gets x_fd = F_d / max(k̂, k_min).
-
-    Parameters
-    ----------
-    scenario : Scenario
-    estimator : Estimator or None
-        None for the known environment (``estimator.method = none``).
-    controller : Controller
-        Must have ``set_stiffness(k)`` when an estimator is given.
-    """
-
-    def __init__(self, scenario, estimator, controller) -> None:
-        p, sensor = scenario.estimator, scenario.sensor
-        self.estimator, self.controller = estimator, controller
-        self.period, self.k_min = p.period, p.k_min
-        self.fd = scenario.controller.force_desired
-        self.sigma = sensor.force_noise
-        self.rng = np.random.default_rng(sensor.seed)
-        self.t_first = math.inf
-        self.next = math.inf
-        self.log: list[tuple[float, float, float, bool, float]] = []
-        if estimator is not None:
-            if not hasattr(controller, "set_stiffness"):
-                raise TypeError(f"{type(controller).__name__} has no set_stiffness(); it cannot learn x_fd")
-            estimator.reset()
-
-    def noise(self) -> float:
-        """One force-noise sample [N] (0 without noise)."""
-        return float(self.rng.normal(0.0, self.sigma)) if self.sigma > 0 else 0.0
-
-    def start(self, t: float) -> None:
-        """Start the clock at the first contact (no-op afterwards or without an estimator)."""
-        if self.estimator is not None and self.t_first == math.inf:
-            self.t_first = self.next = t
-
-    def due(self, t: float) -> bool:
-        """Whether a sample is due at time t."""
-        return t >= self.next - 1e-12 * max(1.0, abs(t))
-
-    def sample(self, t: float, x: float, xdot: float, force: float) -> None:
-        """Feed one contact sample (``force`` is the measured force, noise included)."""
-        e = self.estimator.update(x, xdot, force)
-        k_used = max(e.k, self.k_min) if math.isfinite(e.k) else self.k_min
-        self.controller.set_stiffness(k_used)
-        self.log.append((t, e.k, e.b, e.converged, self.fd / k_used))
-        self.tick(t)
-
-    def tick(self, t: float) -> None:
-        """Advance the clock past t."""
-        n = math.floor((t - self.t_first) / self.period + 1e-9) + 1
-        self.next = self.t_first + n * self.period
+def diverged(t: float, limit: float) -> str:
+    """The failure message of a run whose |x| left ``sim.divergence_limit``."""
+    return f"diverged at t={t:.6g} s (|x| > {limit:g} m)"

@@ -15,10 +15,11 @@ import math
 import numpy as np
 from scipy.integrate import DOP853, OdeSolution
 
-from ..control.base import Law
-from .common import GuardSet, cross
+from ..closedloop import continuous_matrix, region_accel
+from ..control.base import Law, PiecewiseAffine
+from .common import GuardSet, cross, diverged
 from .events import find_first_crossing
-from .linear import continuous_matrix, expm, power_orbit, spectral_radius2
+from .linear import expm, power_orbit, spectral_radius2
 from .result import Event, Segment
 
 __all__ = ["run_continuous"]
@@ -99,7 +100,7 @@ def _linear(A, z0, t0, t_end, h, guards, signs, limit):
         if nb is not None:
             ts.append(tcs[1:nb + 1])
             zs.append(Zc[1:nb + 1])
-            return np.concatenate(ts), np.vstack(zs), None, f"diverged at t={tcs[nb]:.6g} s (|x| > {limit:g} m)"
+            return np.concatenate(ts), np.vstack(zs), None, diverged(tcs[nb], limit)
         ts.append(tcs[1:])
         zs.append(Zc[1:])
         tc, z = float(tcs[-1]), Zc[-1]
@@ -107,12 +108,11 @@ def _linear(A, z0, t0, t_end, h, guards, signs, limit):
             return np.concatenate(ts), np.vstack(zs), None, None
 
 
-def _nonlinear(law: Law, mass, friction, ke, be, y0, t0, t_end, hmax, guards, signs, rtol, atol, limit):
+def _nonlinear(law: Law, plant, ke, be, y0, t0, t_end, hmax, guards, signs, rtol, atol, limit):
     """DOP853 integration of a region with state-dependent damping, with guard location."""
     # M ẍ = F_c − b ẋ − F_e with F = F_e = ke x + be ẋ (eq. 1, eq. 9)
-    Kx = law.kx + (law.kF - 1.0) * ke
-    Kv = law.kv + (law.kF - 1.0) * be - friction - law.bv0 + law.bv1 * law.xc
-    B1, offset, inv_m = law.bv1, law.offset, 1.0 / mass
+    Kx, Kv, B1 = region_accel(plant, law, ke, be)
+    offset, inv_m = law.offset, 1.0 / plant.mass
     p0 = offset[0] if len(offset) == 1 else None
 
     def rhs(t, y):
@@ -157,7 +157,7 @@ def _nonlinear(law: Law, mass, friction, ke, be, y0, t0, t_end, hmax, guards, si
             break
         ts.append(t1)
         if not (math.isfinite(x1) and abs(x1) <= limit):
-            message = f"diverged at t={t1:.6g} s (|x| > {limit:g} m)"
+            message = diverged(t1, limit)
             break
         x0, v0, a0 = x1, v1, a1
     sol = OdeSolution(np.array(ts), interps) if interps else None
@@ -170,11 +170,17 @@ def _nonlinear(law: Law, mass, friction, ke, be, y0, t0, t_end, hmax, guards, si
     return grid, Y, sol, hit, message
 
 
-def run_continuous(scenario, controller, contact, plant, learning) -> tuple[list[Segment], list[Event], bool, str]:
+def run_continuous(scenario, controller, contact, plant, learning, noise) -> tuple[list[Segment], list[Event], bool, str]:
     """Simulate continuous-time control; returns segments, events, success and message.
 
-    Segments also end at the estimator's sample instants, where x_fd may move.
+    The closed loop of each region is read from the controller's description
+    (``guards()``, ``law(signs)``; :mod:`semidamp.closedloop`). Segments also end at the
+    estimator's sample instants, where x_fd may move; ``noise()`` is added to the
+    force the estimator reads.
     """
+    if not isinstance(controller, PiecewiseAffine):
+        raise TypeError(f"{type(controller).__name__} does not describe its law (guards(), law()): "
+                        "continuous-time control needs it; use a sampled loop (controller.period > 0)")
     sim = scenario.sim
     t, t_end = 0.0, sim.duration
     x, v = scenario.initial.position, scenario.initial.velocity
@@ -188,12 +194,12 @@ def run_continuous(scenario, controller, contact, plant, learning) -> tuple[list
     def learn(t, x, v):
         nonlocal gs, signs
         ke, be = contact.piece(gs.split(signs)[0])
-        learning.sample(t, x, v, ke * x + be * v + learning.noise())
+        learning.sample(t, x, v, ke * x + be * v + noise())
         new = GuardSet.build(contact.guards(), controller.guards())
         signs = new.carry_signs(gs, signs, x, v)
         gs = new
 
-    if learning.estimator is not None and signs[0] > 0:   # starts in contact
+    if learning.active and signs[0] > 0:   # starts in contact
         learning.start(t)
         learn(t, x, v)
     while True:
@@ -210,10 +216,10 @@ def run_continuous(scenario, controller, contact, plant, learning) -> tuple[list
             grid, Z, hit, fail = _linear(A, z0, t, t_stop, h, gs.guards, signs, sim.divergence_limit)
             seg = Segment(t=grid, z=Z, ke=ke, be=be, contact=in_contact, A=A, law=law)
         else:
-            rho = math.sqrt(abs(law.kx + (law.kF - 1) * ke) / plant.mass) + abs(
-                law.kv + (law.kF - 1) * be - plant.friction - law.bv0 - law.bv1 * (x - law.xc)) / plant.mass
+            kx, kv, b1 = region_accel(plant, law, ke, be)
+            rho = math.sqrt(abs(kx) / plant.mass) + abs(kv - b1 * x) / plant.mass
             h = _grid_step(rho, sim.output_step)
-            grid, Z, sol, hit, fail = _nonlinear(law, plant.mass, plant.friction, ke, be, (x, v), t, t_stop, h,
+            grid, Z, sol, hit, fail = _nonlinear(law, plant, ke, be, (x, v), t, t_stop, h,
                                                  gs.guards, signs, sim.rtol, sim.atol, sim.divergence_limit)
             seg = Segment(t=grid, z=Z[:, :2], ke=ke, be=be, contact=in_contact, sol=sol, law=law)
         segments.append(seg)
@@ -242,6 +248,6 @@ def run_continuous(scenario, controller, contact, plant, learning) -> tuple[list
         t, x, v = te, xe, ve
         if t >= t_end:
             break
-        if events[-1].kind == "contact" and learning.estimator is not None and learning.due(te):
+        if events[-1].kind == "contact" and learning.active and learning.due(te):
             learn(te, xe, ve)                    # the first sample is the touch itself
     return segments, events, success, message

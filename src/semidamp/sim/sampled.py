@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from ..control.base import Measurement
-from .common import GuardSet, cross
+from .common import GuardSet, cross, diverged
 from .events import find_first_crossing
 from .linear import expm, spectral_radius2
 from .result import Event, Segment
@@ -50,7 +50,7 @@ def _tight(step, add, k, n_full, T, x, v, ke, be, c, s0, limit, h):
     cmd = None
     while k < n_full:
         t = k * T
-        cmd = u, mode, bv = step(t, Measurement(x, v, ke * x + be * v))
+        cmd = u, mode, bv, _ = step(t, Measurement(x, v, ke * x + be * v))
         add((t, x, v, u, mode, bv))
         x1 = c00 * x + c01 * v + c02 * u
         v1 = c10 * x + c11 * v + c12 * u
@@ -136,9 +136,8 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
     ke, be = reg.ke, reg.be
     c00, c01, c02, c10, c11, c12 = reg.c
     n_full = int(t_end / T * (1 + 1e-12))      # periods that end before t_end
-    tight = m == 1 and surface_only and learning.estimator is None and sensors.ideal
-    learns = learning.estimator is not None
-    if learns and signs[0] > 0:
+    tight = m == 1 and surface_only and not learning.active and sensors.ideal
+    if signs[0] > 0:
         learning.start(0.0)
     while k < n_periods:
         sampled = False
@@ -148,7 +147,7 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
             # possible crossing (sign change or a dip of x) or a divergence
             k, x, v, cmd, sampled = _tight(step, add, k, n_full, T, x, v, ke, be, reg.c, s0, limit, h)
             if cmd is not None:
-                u, mode, bv = cmd
+                u, mode, bv, _ = cmd
             if k >= n_periods:
                 break
         t = k * T
@@ -160,9 +159,8 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
         if not sampled:
             F = ke * x + be * v
             xm, vm, Fm = (x, v, F) if sensors.ideal else sensors.read(t, x, v, F, T)
-            if learns and signs[0] > 0 and learning.due(t):
-                learning.sample(t, xm, vm, Fm)
-            u, mode, bv = step(t, Measurement(xm, vm, Fm))
+            learning.observe(t, xm, vm, Fm, signs[0] > 0)
+            u, mode, bv, _ = step(t, Measurement(xm, vm, Fm))
             if resample:  # replace the held command of the point recorded at the event
                 rows[-1] = (rows[-1][0], rows[-1][1], rows[-1][2], u, mode, bv)
                 resample = False
@@ -240,7 +238,7 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
         if not (math.isfinite(x) and abs(x) <= limit):
             add((t_next, x, v, u, mode, bv))
             close_segment()
-            return segments, events, False, f"diverged at t={t_next:.6g} s (|x| > {limit:g} m)"
+            return segments, events, False, diverged(t_next, limit)
         k += 1
     t = t_end
     add((t, x, v, u, mode, bv))

@@ -1,8 +1,10 @@
 """Velocity ("speed") mode, as the UR10 runs the paper's experiments (section 5.2).
 
-Every period k: measure x_k, ẋ_k, F_k through the sensors; compute F_c,k; integrate the
-admittance v_cmd,k = v_cmd,k−1 + T (F_c,k − F_k)/M (M = ``controller.mass``); saturate at
-``actuator.max_speed``; delay by ``actuator.delay`` periods; hold over the period. The
+Every period k: measure x_k, ẋ_k, F_k through the sensors; the
+:class:`~semidamp.control.speed.SpeedMode` computes F_c,k, integrates the admittance
+v_cmd,k = v_cmd,k−1 + T (F_c,k − F_k)/M (M = ``controller.mass``), saturates at
+``actuator.max_speed`` and delays by ``actuator.delay`` periods; the reference is held
+over the period. The
 robot's velocity follows the held reference v_r through a first-order lag τ and an
 acceleration limit a (either may be off). A position-controlled robot is not moved by
 the contact force, so the motion is piecewise linear with closed-form pieces:
@@ -18,12 +20,11 @@ Each piece is propagated exactly by the matrix exponential of z = [x, ẋ, w] (w
 from __future__ import annotations
 
 import math
-from collections import deque
 
 import numpy as np
 
 from ..control.base import Measurement
-from .common import GuardSet, cross
+from .common import GuardSet, cross, diverged
 from .events import find_first_crossing
 from .result import Event, Segment
 
@@ -77,19 +78,19 @@ def velocity_pieces(v: float, v_ref: float, lag: float, accel_limit: float, dt: 
     return pieces
 
 
-def run_velocity(scenario, controller, contact, plant, learning, sensors) -> tuple[list[Segment], list[Event], bool, str]:
-    """Simulate the speed-mode loop; returns segments, events, success and message."""
+def run_velocity(scenario, speed, contact, learning, sensors) -> tuple[list[Segment], list[Event], bool, str]:
+    """Simulate the speed-mode loop; returns segments, events, success and message.
+
+    ``speed`` is the :class:`~semidamp.control.speed.SpeedMode` (reset to the initial
+    velocity) that turns the force law into the velocity reference.
+    """
     sim, T, act = scenario.sim, scenario.controller.period, scenario.actuator
-    M = scenario.controller.mass
     t_end, limit = sim.duration, sim.divergence_limit
     x, v = scenario.initial.position, scenario.initial.velocity
     gs = GuardSet.build(contact.guards(), ())
     guards, signs = gs.guards, gs.initial_signs(x, v)
-    learns = learning.estimator is not None
-    if learns and signs[0] > 0:
+    if signs[0] > 0:
         learning.start(0.0)
-    v_cmd = v                                   # the robot is already moving at ẋ0
-    queue = deque([v] * act.delay)
     segments: list[Segment] = []
     events: list[Event] = []
     rows: list[tuple] = []                      # (t, x, v, w, mode, b_v, F_c)
@@ -124,13 +125,8 @@ def run_velocity(scenario, controller, contact, plant, learning, sensors) -> tup
         ke, be = contact.piece(gs.split(signs)[0])
         F_true = ke * x + be * v
         xm, vm, Fm = (x, v, F_true) if sensors.ideal else sensors.read(t, x, v, F_true, T)
-        if learns and signs[0] > 0 and learning.due(t):
-            learning.sample(t, xm, vm, Fm)
-        u, mode, bv = controller.step(t, Measurement(xm, vm, Fm))
-        v_cmd = v_cmd + T * (u - Fm) / M                       # section 5.2: ẍ = (F_c − F_e)/M
-        v_cmd = max(-act.max_speed, min(act.max_speed, v_cmd))
-        queue.append(v_cmd)
-        v_ref = queue.popleft()
+        learning.observe(t, xm, vm, Fm, signs[0] > 0)
+        u, mode, bv, v_ref = speed.step(t, Measurement(xm, vm, Fm))   # section 5.2
         if act.lag == 0.0 and not math.isfinite(act.accel_limit):
             v = v_ref                                          # follows exactly: the velocity jumps
         tc = t
@@ -172,7 +168,7 @@ def run_velocity(scenario, controller, contact, plant, learning, sensors) -> tup
         if not (math.isfinite(x) and abs(x) <= limit):
             rows.append((t_next, x, v, w, mode, bv, u))
             close()
-            return segments, events, False, f"diverged at t={t_next:.6g} s (|x| > {limit:g} m)"
+            return segments, events, False, diverged(t_next, limit)
     rows.append((t_end, x, v, rows[-1][3] if rows else 0.0, mode, bv, u))
     close()
     return segments, events, True, "completed"
