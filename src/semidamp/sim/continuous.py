@@ -36,6 +36,13 @@ def _grid_step(rho: float, output_step: float) -> float:
     return min(output_step, 0.25 / rho) if rho > 0 else output_step
 
 
+def _rate(A: np.ndarray, n: int) -> float:
+    """Fastest rate [1/s] of the first n (dynamic) states of an augmented matrix."""
+    if n == 2:
+        return spectral_radius2(A)
+    return float(np.max(np.abs(np.linalg.eigvals(A[:n, :n]))))
+
+
 def _orbit(P: np.ndarray, PK: np.ndarray, z: np.ndarray, n: int) -> np.ndarray:
     """States after 0..n steps of Φ: anchors every K steps by Φᴷ, Φʲ from each anchor.
 
@@ -190,6 +197,7 @@ def run_continuous(scenario, controller, contact, plant, learning, noise) -> tup
     events: list[Event] = []
     success, message = True, "completed"
     stuck = 0
+    xi = None
 
     def learn(t, x, v):
         nonlocal gs, signs
@@ -210,10 +218,14 @@ def run_continuous(scenario, controller, contact, plant, learning, noise) -> tup
         in_contact = signs[0] > 0
         if law.linear:
             A = continuous_matrix(plant, law, ke, be, t)
+            n_xi = 0 if law.state is None else law.state.size
+            if xi is None:                       # the controller's internal state ξ(0)
+                xi = np.asarray(controller.internal_state(), dtype=float) if n_xi else np.zeros(0)
             z0 = np.zeros(A.shape[0])
-            z0[0], z0[1], z0[2] = x, v, 1.0
-            h = _grid_step(spectral_radius2(A), sim.output_step)
+            z0[0], z0[1], z0[2:2 + n_xi], z0[2 + n_xi] = x, v, xi, 1.0
+            h = _grid_step(_rate(A, 2 + n_xi), sim.output_step)
             grid, Z, hit, fail = _linear(A, z0, t, t_stop, h, gs.guards, signs, sim.divergence_limit)
+            xi = Z[-1, 2:2 + n_xi].copy()
             seg = Segment(t=grid, z=Z, ke=ke, be=be, contact=in_contact, A=A, law=law)
         else:
             kx, kv, b1 = region_accel(plant, law, ke, be)
