@@ -71,3 +71,14 @@ def test_unknown_scenario_and_bad_file(tmp_path):
     bad.write_text("[plant]\nweight = 1\n")
     with pytest.raises(ParameterError, match=r"plant\.weight=1: unknown configuration key"):
         sd.load_scenario(bad)
+
+
+def test_params_reexports_the_config_schema():
+    import semidamp.config as config
+    import semidamp.params as params
+    old_names = ["ParameterError", "PlantParams", "EnvironmentParams", "ControllerParams", "TrajectoryParams",
+                 "InitialParams", "SimParams", "TRAJECTORY_KINDS", "EstimatorParams", "SensorParams",
+                 "ActuatorParams", "ESTIMATOR_METHODS", "Scenario", "SECTIONS"]
+    assert set(old_names) <= set(params.__all__)
+    for name in params.__all__:
+        assert getattr(params, name) is getattr(config, name), name

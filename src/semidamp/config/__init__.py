@@ -1,0 +1,29 @@
+"""Configuration: the schema of a scenario (frozen dataclasses) and its validation.
+
+================================ =====================================================
+module                           contents
+================================ =====================================================
+:mod:`~.config.validation`       :class:`ParameterError` and the field rules, each once
+:mod:`~.config.model`            plant, environment, controller, trajectory, initial
+:mod:`~.config.loop`             simulation, estimator, sensors, actuator
+:mod:`~.config.scenario`         :class:`Scenario` (cross-section rules), ``SECTIONS``
+================================ =====================================================
+
+Every scenario is a tree of these dataclasses. Each field is validated once, in
+``__post_init__``; a bad value raises :class:`ParameterError`, which names the dotted
+configuration key and the offending value (``controller.kp1=nan: must be finite``).
+Units are SI throughout: metres, seconds, newtons, kilograms. The built-in scenarios
+(TOML data) and their loader live in :mod:`semidamp.scenarios`.
+
+This package imports only the standard library, so it is cheap to import from anywhere.
+"""
+
+from .loop import (ACTUATOR_MODES, ESTIMATOR_METHODS, SENSOR_CHANNELS, ActuatorParams, EstimatorParams,
+                   SensorParams, SimParams)
+from .model import TRAJECTORY_KINDS, ControllerParams, EnvironmentParams, InitialParams, PlantParams, TrajectoryParams
+from .scenario import SECTIONS, Scenario
+from .validation import ParameterError
+
+__all__ = ["ParameterError", "PlantParams", "EnvironmentParams", "ControllerParams", "TrajectoryParams",
+           "InitialParams", "SimParams", "TRAJECTORY_KINDS", "EstimatorParams", "SensorParams", "ActuatorParams",
+           "ESTIMATOR_METHODS", "SENSOR_CHANNELS", "ACTUATOR_MODES", "Scenario", "SECTIONS"]

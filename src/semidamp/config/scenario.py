@@ -1,0 +1,83 @@
+"""The whole case: :class:`Scenario`, a tree of the section dataclasses, and :data:`SECTIONS`.
+
+Each section validates its own fields; :class:`Scenario` adds the rules that span
+sections (speed mode needs a sampled loop; every sensor cut-off is below the Nyquist
+frequency of the samples it filters) and resolves ``controller.mass``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields, replace
+from typing import Any
+
+from .loop import ActuatorParams, EstimatorParams, SensorParams, SimParams
+from .model import ControllerParams, EnvironmentParams, InitialParams, PlantParams, TrajectoryParams
+from .validation import ParameterError
+
+__all__ = ["Scenario", "SECTIONS"]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A complete, validated simulation case.
+
+    Parameters
+    ----------
+    name : str
+        Short identifier, e.g. ``"paper-fig5"``.
+    description : str
+        One line for ``semidamp scenarios``.
+    plant, environment, controller, trajectory, initial, sim, estimator, sensor, actuator
+        The parameter sections. ``controller.mass`` of ``None`` is resolved to
+        ``plant.mass`` on construction.
+    notes : str
+        Free text carried from the scenario file (reasoning behind values).
+    """
+
+    name: str
+    description: str = ""
+    plant: PlantParams = PlantParams()
+    environment: EnvironmentParams = EnvironmentParams()
+    controller: ControllerParams = ControllerParams()
+    trajectory: TrajectoryParams = TrajectoryParams()
+    initial: InitialParams = InitialParams()
+    sim: SimParams = SimParams()
+    estimator: EstimatorParams = EstimatorParams()
+    sensor: SensorParams = SensorParams()
+    actuator: ActuatorParams = ActuatorParams()
+    notes: str = ""
+
+    def __post_init__(self) -> None:
+        if self.controller.mass is None:
+            object.__setattr__(self, "controller", replace(self.controller, mass=self.plant.mass))
+        if self.actuator.mode == "velocity" and self.controller.period == 0:
+            raise ParameterError("actuator.mode", self.actuator.mode, "needs controller.period > 0 (a sampled loop)")
+        self.sensor.check_cutoffs(self.controller.period)
+
+    @property
+    def x_fd(self) -> float:
+        """Virtual desired position x_fd = F_d / k_e [m] with the true k_e (eq. 5)."""
+        return self.controller.force_desired / self.environment.stiffness
+
+    def to_dict(self) -> dict[str, Any]:
+        """The scenario as a nested dict of plain values (TOML/JSON friendly)."""
+        out: dict[str, Any] = {"name": self.name, "description": self.description}
+        for section in SECTIONS:
+            obj = getattr(self, section)
+            out[section] = {f.name: (list(v) if isinstance(v := getattr(obj, f.name), tuple) else v)
+                            for f in fields(obj)}
+        return out
+
+
+#: Configuration sections and their dataclasses, in file order.
+SECTIONS: dict[str, type] = {
+    "plant": PlantParams,
+    "environment": EnvironmentParams,
+    "controller": ControllerParams,
+    "trajectory": TrajectoryParams,
+    "initial": InitialParams,
+    "sim": SimParams,
+    "estimator": EstimatorParams,
+    "sensor": SensorParams,
+    "actuator": ActuatorParams,
+}
