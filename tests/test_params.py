@@ -82,3 +82,32 @@ def test_params_reexports_the_config_schema():
     assert set(old_names) <= set(params.__all__)
     for name in params.__all__:
         assert getattr(params, name) is getattr(config, name), name
+
+
+@pytest.mark.parametrize("control_period, sensor, message", [
+    # a channel with its own period, checked by SensorParams itself (any loop)
+    (0.0, {"position_period": 0.01, "position_cutoff": 50.0},
+     "sensor.position_cutoff=50.0: must be below the Nyquist frequency 50 Hz of samples every 0.01 s"),
+    # a channel sampled every control period, checked by the Scenario
+    (0.008, {"velocity_cutoff": 70.0},
+     "sensor.velocity_cutoff=70.0: must be below the Nyquist frequency 62.5 Hz of samples every 0.008 s"),
+    # the channel's own period wins over the control period
+    (0.001, {"force_period": 0.01, "force_cutoff": 60.0},
+     "sensor.force_cutoff=60.0: must be below the Nyquist frequency 50 Hz of samples every 0.01 s"),
+])
+def test_nyquist_rule_names_key_value_and_limit(control_period, sensor, message):
+    from semidamp.params import Scenario, SensorParams
+    with pytest.raises(ParameterError, match="^" + message.replace(".", r"\.") + "$") as info:
+        Scenario("s", controller=ControllerParams(period=control_period), sensor=SensorParams(**sensor))
+    key = "sensor." + next(k for k in sensor if k.endswith("_cutoff"))
+    assert (info.value.key, info.value.value) == (key, sensor[key[7:]])
+
+
+def test_nyquist_rule_accepts_cutoffs_below_the_limit():
+    from semidamp.config.validation import check_nyquist
+    from semidamp.params import Scenario, SensorParams
+    check_nyquist("sensor.force_cutoff", 49.999, 0.01)
+    check_nyquist("sensor.force_cutoff", 1e6, 0.0)        # not sampled: nothing to alias
+    check_nyquist("sensor.force_cutoff", 0.0, 1.0)        # no filter
+    Scenario("s", controller=ControllerParams(period=0.008), sensor=SensorParams(force_cutoff=62.4))
+    Scenario("s", sensor=SensorParams(force_cutoff=1e4))  # continuous loop: sensor settings unused

@@ -50,6 +50,14 @@ def test_filter_rejects_cutoff_above_nyquist():
         filter_alpha(60.0, TS)
 
 
+def test_filter_uses_the_one_nyquist_rule():
+    from semidamp.params import ParameterError
+    with pytest.raises(ParameterError, match=r"^cutoff=50\.0: must be below the Nyquist frequency 50 Hz of samples "
+                                             r"every 0\.01 s$"):
+        filter_alpha(50.0, TS)             # at the limit: rejected
+    assert 0.0 < filter_alpha(49.9, TS) <= 1.0
+
+
 def test_delay_found_by_cross_correlation():
     rng = np.random.default_rng(2)
     u = rng.normal(size=5000)

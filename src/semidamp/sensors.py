@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .config.validation import check_nyquist
+
 __all__ = ["Channel", "SensorSuite", "filter_alpha", "make_sensors"]
 
 
@@ -27,9 +29,8 @@ def filter_alpha(cutoff: float, period: float) -> float:
     for samples every ``period`` [s]; 1 (no filtering) when ``cutoff`` is 0."""
     if cutoff <= 0.0:
         return 1.0
+    check_nyquist("cutoff", cutoff, period)
     theta = 2.0 * math.pi * cutoff * period
-    if not theta < math.pi:
-        raise ValueError(f"cut-off {cutoff!r} Hz must be below the Nyquist frequency {0.5 / period:g} Hz")
     c = 2.0 - math.cos(theta)
     return 1.0 - (c - math.sqrt(c * c - 1.0))
 
