@@ -51,6 +51,17 @@ def test_degenerate_samples_never_give_nan(method):
         assert math.isfinite(est.k) and math.isfinite(est.b)
 
 
+def test_the_learner_list_has_one_home():
+    from semidamp import config, estimation
+    from semidamp.params import EstimatorParams
+    assert estimation.LEARNING_METHODS is config.LEARNING_METHODS
+    assert estimation.METHODS is config.ESTIMATOR_METHODS == config.LEARNING_METHODS + ("none",)
+    assert set(estimation._FACTORIES) == set(config.LEARNING_METHODS)   # every name bound, no class unlisted
+    for m in config.ESTIMATOR_METHODS:
+        est = estimation.estimator_from_params(EstimatorParams(method=m))
+        assert (est is None) == (m == "none")
+
+
 def test_make_estimator_rejects_bad_input():
     with pytest.raises(ValueError, match="estimator.method='kalman'"):
         make_estimator("kalman")

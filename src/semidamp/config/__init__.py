@@ -18,12 +18,12 @@ Units are SI throughout: metres, seconds, newtons, kilograms. The built-in scena
 This package imports only the standard library, so it is cheap to import from anywhere.
 """
 
-from .loop import (ACTUATOR_MODES, ESTIMATOR_METHODS, SENSOR_CHANNELS, ActuatorParams, EstimatorParams,
-                   SensorParams, SimParams)
+from .loop import (ACTUATOR_MODES, ESTIMATOR_METHODS, LEARNING_METHODS, SENSOR_CHANNELS, ActuatorParams,
+                   EstimatorParams, SensorParams, SimParams)
 from .model import TRAJECTORY_KINDS, ControllerParams, EnvironmentParams, InitialParams, PlantParams, TrajectoryParams
 from .scenario import SECTIONS, Scenario
 from .validation import ParameterError
 
 __all__ = ["ParameterError", "PlantParams", "EnvironmentParams", "ControllerParams", "TrajectoryParams",
            "InitialParams", "SimParams", "TRAJECTORY_KINDS", "EstimatorParams", "SensorParams", "ActuatorParams",
-           "ESTIMATOR_METHODS", "SENSOR_CHANNELS", "ACTUATOR_MODES", "Scenario", "SECTIONS"]
+           "LEARNING_METHODS", "ESTIMATOR_METHODS", "SENSOR_CHANNELS", "ACTUATOR_MODES", "Scenario", "SECTIONS"]

@@ -11,8 +11,8 @@ from dataclasses import dataclass, fields
 
 from .validation import ParameterError, check, check_choice, check_integer, check_nyquist
 
-__all__ = ["SimParams", "EstimatorParams", "SensorParams", "ActuatorParams", "ESTIMATOR_METHODS",
-           "SENSOR_CHANNELS", "ACTUATOR_MODES"]
+__all__ = ["SimParams", "EstimatorParams", "SensorParams", "ActuatorParams", "LEARNING_METHODS",
+           "ESTIMATOR_METHODS", "SENSOR_CHANNELS", "ACTUATOR_MODES"]
 
 
 @dataclass(frozen=True)
@@ -50,8 +50,10 @@ class SimParams:
         check_integer("sim", self, "max_events", low=1)
 
 
-#: Values of ``estimator.method``.
-ESTIMATOR_METHODS = ("bfgs", "bfgs-fresh", "bfgs-cumulative", "lbfgs", "rls", "ls", "none")
+#: The learners of :mod:`semidamp.estimation`, in the order tables list them.
+LEARNING_METHODS = ("bfgs", "bfgs-fresh", "bfgs-cumulative", "lbfgs", "rls", "ls")
+#: Values of ``estimator.method``: a learner, or ``none`` (the known environment).
+ESTIMATOR_METHODS = LEARNING_METHODS + ("none",)
 
 
 @dataclass(frozen=True)

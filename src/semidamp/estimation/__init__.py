@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import inspect
 
+from ..config import ESTIMATOR_METHODS, LEARNING_METHODS
 from .base import Estimate, Estimator
 from .bfgs import BFGSEstimator, bfgs_minimize
 from .lbfgs import LBFGSEstimator
@@ -27,6 +28,7 @@ __all__ = ["Estimate", "Estimator", "BFGSEstimator", "LBFGSEstimator", "RLSEstim
            "make_estimator", "estimator_from_params", "METHODS", "LEARNING_METHODS", "wolfe_step",
            "LineSearchWarning", "bfgs_minimize"]
 
+#: The class and fixed arguments behind each name of :data:`LEARNING_METHODS`.
 _FACTORIES = {
     "bfgs": (BFGSEstimator, {"variant": "canonical"}),
     "bfgs-fresh": (BFGSEstimator, {"variant": "fresh"}),
@@ -35,10 +37,9 @@ _FACTORIES = {
     "rls": (RLSEstimator, {}),
     "ls": (LSEstimator, {}),
 }
-#: Every learning method.
-LEARNING_METHODS = tuple(_FACTORIES)
-#: Every value of ``estimator.method``.
-METHODS = LEARNING_METHODS + ("none",)
+#: Every value of ``estimator.method`` (``LEARNING_METHODS`` and ``none``); the list
+#: itself lives in :mod:`semidamp.config`, next to the schema that validates it.
+METHODS = ESTIMATOR_METHODS
 
 
 def make_estimator(method: str, **params) -> Estimator:
@@ -56,7 +57,7 @@ def make_estimator(method: str, **params) -> Estimator:
     ValueError
         Unknown method, or a parameter the method does not take.
     """
-    if method not in _FACTORIES:
+    if method not in LEARNING_METHODS:
         raise ValueError(f"estimator.method={method!r}: must be one of {', '.join(LEARNING_METHODS)}")
     cls, fixed = _FACTORIES[method]
     allowed = set(inspect.signature(cls).parameters) - set(fixed)
