@@ -62,6 +62,11 @@ def test_the_learner_list_has_one_home():
         assert (est is None) == (m == "none")
 
 
+def test_rls_forgetting_is_not_called_lam():
+    e = make_estimator("rls", forgetting=0.98)        # lam means only the semi-active gain λ
+    assert e.forgetting == 0.98 and not hasattr(e, "lam")
+
+
 def test_make_estimator_rejects_bad_input():
     with pytest.raises(ValueError, match="estimator.method='kalman'"):
         make_estimator("kalman")

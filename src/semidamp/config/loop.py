@@ -84,8 +84,8 @@ class EstimatorParams:
     memory, window : int
         L-BFGS memory m and window length N [samples].
     forgetting : float
-        RLS forgetting factor in (0, 1] (written λ in the RLS literature; not the
-        semi-active gain ``controller.lam``).
+        RLS forgetting factor μ in (0, 1] (λ in the RLS literature; here λ is only
+        the semi-active gain ``controller.lam``).
     p0_k, p0_b : float
         Prior variances of k̃ [(N/m)²] and b̃ [(N·s/m)²] (rls, ls).
     """

@@ -17,12 +17,13 @@ __all__ = ["RLSEstimator", "LSEstimator"]
 class RLSEstimator(EstimatorBase):
     """Recursive least squares with exponential forgetting, made numerically safe.
 
-    Update (Åström & Wittenmark, *Adaptive Control*, 2nd ed., §2.2):
-    K = Pφ/(λ + φᵀPφ), z ← z + K(F − zᵀφ), P ← (P − Pφφᵀ P/(λ + φᵀPφ))/λ.
+    Update (Åström & Wittenmark, *Adaptive Control*, 2nd ed., §2.2, who write the
+    forgetting factor λ; here it is μ, as λ is the semi-active gain of eq. 9):
+    K = Pφ/(μ + φᵀPφ), z ← z + K(F − zᵀφ), P ← (P − Pφφᵀ P/(μ + φᵀPφ))/μ.
 
     Safety: P is stored as its three distinct entries (symmetric by construction); when
     trace(P) exceeds ``trace_max`` (default trace(P₀)) P is scaled back, which bounds
-    the λ⁻ⁿ windup of the unexcited direction in steady contact; a determinant floor
+    the μ⁻ⁿ windup of the unexcited direction in steady contact; a determinant floor
     keeps P positive definite.
 
     Parameters
@@ -32,7 +33,7 @@ class RLSEstimator(EstimatorBase):
     p0_k, p0_b : float
         Prior variances [(N/m)², (N·s/m)²].
     forgetting : float
-        λ in (0, 1].
+        Forgetting factor μ in (0, 1]; 1 weighs every sample alike.
     trace_max : float or None
         Windup bound on trace(P); None means trace(P₀).
     """
@@ -44,7 +45,7 @@ class RLSEstimator(EstimatorBase):
         if not (p0_k > 0 and p0_b > 0):
             raise ValueError(f"estimator.p0_k={p0_k!r}, estimator.p0_b={p0_b!r}: must be > 0")
         self.k0, self.b0, self.p0 = float(k0), float(b0), (float(p0_k), float(p0_b))
-        self.lam = float(forgetting)
+        self.forgetting = float(forgetting)
         self.trace_max = float(trace_max) if trace_max is not None else p0_k + p0_b
         self.reset()
 
@@ -60,12 +61,12 @@ class RLSEstimator(EstimatorBase):
             return self._est
         p11, p12, p22 = self.P
         k, b = self.z
-        lam = self.lam
+        mu = self.forgetting
         q1, q2 = p11 * x + p12 * xdot, p12 * x + p22 * xdot          # Pφ
-        den = lam + x * q1 + xdot * q2
+        den = mu + x * q1 + xdot * q2
         e = force - (k * x + b * xdot)
         k, b = k + q1 / den * e, b + q2 / den * e
-        p11, p12, p22 = (p11 - q1 * q1 / den) / lam, (p12 - q1 * q2 / den) / lam, (p22 - q2 * q2 / den) / lam
+        p11, p12, p22 = (p11 - q1 * q1 / den) / mu, (p12 - q1 * q2 / den) / mu, (p22 - q2 * q2 / den) / mu
         tr = p11 + p22
         if tr > self.trace_max:                                    # anti-windup
             s = self.trace_max / tr
@@ -84,7 +85,7 @@ class RLSEstimator(EstimatorBase):
 class LSEstimator(EstimatorBase):
     """Least squares over all samples from accumulated normal equations (O(1) per update).
 
-    z = (P₀⁻¹ + Σφφᵀ)⁻¹ (P₀⁻¹ z₀ + ΣφF): the offline reference, and RLS with λ = 1 in
+    z = (P₀⁻¹ + Σφφᵀ)⁻¹ (P₀⁻¹ z₀ + ΣφF): the offline reference, and RLS with μ = 1 in
     closed form. ``converged`` means the data's own normal matrix is well conditioned
     (reciprocal condition number of its correlation form above 1e-8).
 
