@@ -1,13 +1,13 @@
 """Configuration: the schema of a scenario (frozen dataclasses) and its validation.
 
-================================ =====================================================
-module                           contents
-================================ =====================================================
-:mod:`~.config.validation`       :class:`ParameterError` and the field rules, each once
-:mod:`~.config.model`            plant, environment, controller, trajectory, initial
-:mod:`~.config.loop`             simulation, estimator, sensors, actuator
-:mod:`~.config.scenario`         :class:`Scenario` (cross-section rules), ``SECTIONS``
-================================ =====================================================
+=============== ==========================================================
+module          contents
+=============== ==========================================================
+``validation``  :class:`ParameterError` and the field rules, each written once
+``model``       plant, environment, controller, trajectory, initial state
+``loop``        simulation, estimator (and the learner list), sensors, actuator
+``scenario``    :class:`Scenario` (the rules that span sections), ``SECTIONS``
+=============== ==========================================================
 
 Every scenario is a tree of these dataclasses. Each field is validated once, in
 ``__post_init__``; a bad value raises :class:`ParameterError`, which names the dotted
