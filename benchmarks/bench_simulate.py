@@ -25,7 +25,7 @@ import numpy as np  # noqa: E402
 from scipy.integrate import solve_ivp
 
 import semidamp as sd
-from tests.ivp_reference import reference_run
+from reference.ivp import reference_run
 
 
 def timed(fn, repeat: int) -> tuple[float, object]:

@@ -7,10 +7,9 @@ import pytest
 from scipy.signal import cont2discrete
 
 import semidamp as sd
+from reference.ivp import reference_run
 from semidamp.sim.events import find_first_crossing
 from semidamp.control.base import SURFACE
-
-from .ivp_reference import reference_run
 
 
 def test_free_motion_reaches_surface_at_t1_with_2mps(paper_runs):

@@ -2,7 +2,8 @@
 equations with ``scipy.integrate.solve_ivp`` and terminal events.
 
 It shares no code with semidamp's simulator (only the scenario parameters), so the
-tests can use it as an oracle and the benchmarks as the peer.
+tests (``tests/test_sim.py``) use it as an oracle and the benchmarks
+(``benchmarks/bench_simulate.py``) as the peer.
 """
 
 from __future__ import annotations
