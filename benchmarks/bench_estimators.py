@@ -12,13 +12,6 @@ Run from the repository root: ``python -m benchmarks.bench_estimators`` (``make 
 
 from __future__ import annotations
 
-import os
-
-# tiny matrices: BLAS threads only contend; set before NumPy loads (both sides of the
-# comparison use the same setting)
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
-
 import time
 import warnings
 

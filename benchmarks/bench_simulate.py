@@ -12,29 +12,13 @@ Run from the repository root: ``python -m benchmarks.bench_simulate`` (``make be
 
 from __future__ import annotations
 
-import os
-
-# tiny matrices: BLAS threads only contend; set before NumPy loads (both sides of the
-# comparison use the same setting)
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
-
-import time  # noqa: E402
-
-import numpy as np  # noqa: E402
+import numpy as np
 from scipy.integrate import solve_ivp
 
 import semidamp as sd
 from reference.ivp import reference_run
 
-
-def timed(fn, repeat: int) -> tuple[float, object]:
-    out, times = None, []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), out
+from ._common import best_of, print_table
 
 
 def zoh_peer(scn):
@@ -78,8 +62,8 @@ def main() -> None:
     print("semidamp simulate benchmark (best of repeats for both sides, same machine, same run)\n")
     for name in ("paper-fig5", "paper-fig8"):
         scn = sd.load_scenario(name)
-        t_ours, res = timed(lambda: sd.simulate(scn), 15)
-        t_peer, peer = timed(lambda: reference_run(scn, method="RK45", rtol=1e-9, atol=1e-12), 5)
+        t_ours, res = best_of(lambda: sd.simulate(scn), 15)
+        t_peer, peer = best_of(lambda: reference_run(scn, method="RK45", rtol=1e-9, atol=1e-12), 5)
         ref = reference_run(scn, method="DOP853", rtol=1e-12, atol=1e-15)
         m = sd.contact_metrics(res)
         pk_ref, st_ref = ref.peak_force(), ref.settled_at()
@@ -89,17 +73,15 @@ def main() -> None:
                      f"peak {err_ours[0]:.1e} N, settle {err_ours[1]:.1e} s",
                      f"peak {err_peer[0]:.1e} N, settle {err_peer[1]:.1e} s"))
     scn = sd.load_scenario("paper-fig4", {"controller.period": 5e-4})
-    t_ours, res = timed(lambda: sd.simulate(scn), 15)
-    t_peer, y_peer = timed(lambda: zoh_peer(scn), 3)
+    t_ours, res = best_of(lambda: sd.simulate(scn), 15)
+    t_peer, y_peer = best_of(lambda: zoh_peer(scn), 3)
     dx = abs(res.x[-1] - y_peer[0])
     rows.append(("paper-fig4, T = 5e-4 s (sampled)", "solve_ivp DOP853 per period", t_ours, t_peer,
                  "exact ZOH (expm)", f"final |Δx| vs ours {dx:.1e} m"))
 
     head = ("case", "peer", "semidamp [ms]", "peer [ms]", "speed-up", "semidamp accuracy", "peer accuracy")
-    print("| " + " | ".join(head) + " |")
-    print("|" + "---|" * len(head))
-    for case, peer, a, b, ea, eb in rows:
-        print(f"| {case} | {peer} | {a * 1e3:.1f} | {b * 1e3:.1f} | {b / a:.0f}x | {ea} | {eb} |")
+    print_table(head, [(case, peer, f"{a * 1e3:.1f}", f"{b * 1e3:.1f}", f"{b / a:.0f}x", ea, eb)
+                       for case, peer, a, b, ea, eb in rows])
     print("\ntargets: >= 50x on paper-fig5 (continuous) and on the sampled paper-fig4; fig8 reported.")
 
 
