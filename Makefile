@@ -22,6 +22,7 @@ test: $(STAMP)
 bench: $(STAMP)
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_simulate
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_estimators
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_loops
 
 clean:
 	rm -rf $(VENV) out build src/*.egg-info
