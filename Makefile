@@ -23,6 +23,7 @@ bench: $(STAMP)
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_simulate
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_estimators
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_loops
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_metrics
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_startup
 
 clean:
