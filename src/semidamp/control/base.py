@@ -246,14 +246,14 @@ class PiecewiseAffine(Protocol):
 class PiecewiseController:
     """Mixin: derive :meth:`step` from :meth:`guards` and :meth:`law`.
 
-    ``step`` caches the laws per region until ``guards()`` returns a different object
-    (as it does when a controller's parameters change), so one step costs a few
-    microseconds in plain Python.
+    :meth:`kernel` compiles the law into a plain function of (t, x, ẋ, F) on Python
+    floats, cached per region until ``guards()`` returns a different object (as it does
+    when a controller's parameters change); :meth:`step` calls it. A sampled loop may
+    call the kernel directly: it is the same code, without the ``Measurement`` and
+    ``Command`` objects.
     """
 
-    _step_guards: tuple[Guard, ...] | None = None
-    _step_coef: tuple[tuple[float, float, float], ...] = ()
-    _step_laws: dict[tuple[int, ...], tuple]
+    _kernel_guards: tuple[Guard, ...] | None = None
 
     def reset(self) -> None:
         """Stateless by default."""
@@ -266,31 +266,59 @@ class PiecewiseController:
         """The law valid in the region with these guard signs (subclasses define it)."""
         raise NotImplementedError(f"{type(self).__name__} must define law()")
 
+    def kernel(self):
+        """``f(t, x, ẋ, F) -> (F_c [N], mode, b_v [N·s/m])``: the law of the measured region.
+
+        Valid while ``guards()`` returns the same object; rebuilt (and cached) otherwise.
+        """
+        guards = self.guards()
+        if guards is self._kernel_guards:
+            return self._kernel
+        self._kernel_guards = guards
+        self._kernel = _compile(self, guards)
+        return self._kernel
+
     def step(self, t: float, measurement: Measurement) -> Command:
         """Evaluate the law of the measured region (see :class:`Law`)."""
-        x, xdot, force = measurement[0], measurement[1], measurement[2]
         guards = self.guards()
-        if guards is not self._step_guards:
-            self._step_guards = guards
-            self._step_coef = tuple((g.cx, g.cv, g.c0) for g in guards)
-            self._step_laws = {}
-        coef = self._step_coef
-        if len(coef) == 1:
-            cx, cv, c0 = coef[0]
-            signs = _PLUS if cx * x + cv * xdot + c0 >= 0.0 else _MINUS
-        else:
-            signs = tuple([1 if cx * x + cv * xdot + c0 >= 0.0 else -1 for cx, cv, c0 in coef])
-        k = self._step_laws.get(signs)
-        if k is None:
-            law = self.law(signs)
-            k = self._step_laws[signs] = (law.offset[::-1], law.kx, law.kv, law.kF, law.bv0, law.bv1,
-                                          law.xc, law.mode)
-        rev, kx, kv, kF, bv0, bv1, xc, mode = k
+        f = self._kernel if guards is self._kernel_guards else self.kernel()
+        return Command(*f(t, measurement[0], measurement[1], measurement[2]))
+
+
+def _compile(ctrl, guards):
+    """The kernel of :meth:`PiecewiseController.kernel` for one set of guards."""
+    laws: dict[tuple[int, ...], tuple] = {}
+
+    def lookup(signs):
+        law = ctrl.law(signs)
+        if law.state is not None:
+            raise TypeError(f"{type(ctrl).__name__}: a law with internal state needs its own step()")
+        p = tuple(law.offset[::-1])
+        laws[signs] = k = ((0.0,) * (3 - len(p)) + p if len(p) <= 3 else None,
+                           law.kx, law.kv, law.kF, law.bv0, law.bv1, law.xc, law.mode, p)
+        return k
+
+    coef = tuple((g.cx, g.cv, g.c0) for g in guards)
+    if len(coef) == 1:
+        (gx, gv, g0), = coef
+        kpos, kneg = lookup(_PLUS), lookup(_MINUS)
+        if kpos[0] is not None and kneg[0] is not None:
+            # the common case (one surface, offsets of degree <= 2): Horner written out,
+            # the same operations as Law.offset_at
+            def f(t, x, xdot, force):
+                (p2, p1, p0), kx, kv, kF, bv0, bv1, xc, mode, _ = kpos if gx * x + gv * xdot + g0 >= 0.0 else kneg
+                bv = bv0 + bv1 * (x - xc)
+                return ((p2 * t + p1) * t + p0) + kx * x + kv * xdot + kF * force - bv * xdot, mode, bv  # eq. (3)/(9)
+            return f
+
+    def f(t, x, xdot, force):
+        signs = tuple([1 if cx * x + cv * xdot + c0 >= 0.0 else -1 for cx, cv, c0 in coef])
+        _, kx, kv, kF, bv0, bv1, xc, mode, rev = laws.get(signs) or lookup(signs)
         bv = bv0 + bv1 * (x - xc)
         acc = 0.0
         for c in rev:
             acc = acc * t + c
-        return Command(acc + kx * x + kv * xdot + kF * force - bv * xdot, mode, bv)
-
+        return acc + kx * x + kv * xdot + kF * force - bv * xdot, mode, bv  # eq. (3)/(9)
+    return f
 
 _PLUS, _MINUS = (1,), (-1,)

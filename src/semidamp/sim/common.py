@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import chain
+
+import numpy as np
 
 from ..control.base import SURFACE, Guard
 from .result import Event
 
-__all__ = ["GuardSet", "snap", "event_record", "cross", "diverged"]
+__all__ = ["GuardSet", "snap", "event_record", "cross", "diverged", "RowBuffer"]
 
 
 @dataclass
@@ -102,3 +105,55 @@ def cross(guards, gi: int, signs: list, te: float, xe: float, xdot_e: float, eve
 def diverged(t: float, limit: float) -> str:
     """The failure message of a run whose |x| left ``sim.divergence_limit``."""
     return f"diverged at t={t:.6g} s (|x| > {limit:g} m)"
+
+
+class RowBuffer:
+    """The samples of an open segment: Python tuples in the hot loop (``append`` is the
+    list's own), packed into a float array every :attr:`CHUNK` rows by :meth:`pack`, so
+    a long run holds 8 bytes per value rather than a Python float object each.
+
+    Parameters
+    ----------
+    width : int
+        Values per row.
+    """
+
+    #: Rows kept as Python tuples before they are packed.
+    CHUNK = 1 << 16
+
+    def __init__(self, width: int) -> None:
+        self.width = width
+        self.rows: list[tuple] = []
+        self.append = self.rows.append
+        self._chunks: list[np.ndarray] = []
+
+    def __len__(self) -> int:
+        return len(self.rows) + sum(len(c) for c in self._chunks)
+
+    def pack(self) -> None:
+        """Move the Python rows into a float array."""
+        rows = self.rows
+        if rows:
+            w = self.width
+            self._chunks.append(np.fromiter(chain.from_iterable(rows), float, count=w * len(rows)).reshape(-1, w))
+            rows.clear()
+
+    def last(self) -> tuple:
+        """The last row."""
+        return self.rows[-1] if self.rows else tuple(self._chunks[-1][-1])
+
+    def replace_last(self, row: tuple) -> None:
+        """Overwrite the last row."""
+        if self.rows:
+            self.rows[-1] = row
+        else:
+            self._chunks[-1][-1] = row
+
+    def array(self) -> np.ndarray:
+        """Every row as one float array of shape (n, width)."""
+        self.pack()
+        if not self._chunks:
+            return np.zeros((0, self.width))
+        if len(self._chunks) > 1:
+            self._chunks = [np.concatenate(self._chunks)]
+        return self._chunks[0]

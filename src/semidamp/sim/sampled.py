@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-from ..control.base import Measurement
-from .common import GuardSet, cross, diverged
+from ..control.base import Measurement, PiecewiseController
+from .common import GuardSet, RowBuffer, cross, diverged
 from .events import find_first_crossing
 from .linear import expm, spectral_radius2
 from .result import Event, Segment
@@ -38,7 +38,20 @@ class _Region:
         return (u - self.friction * v - self.ke * x - self.be * v) / self.mass
 
 
-def _tight(step, add, k, n_full, T, x, v, ke, be, c, s0, limit, h):
+def _law_function(controller):
+    """``(t, x, ẋ, F) -> (F_c, mode, b_v)`` of a controller: the compiled kernel of a
+    piecewise-affine law (:meth:`~semidamp.control.base.PiecewiseController.kernel`, the
+    code its ``step`` runs), else its ``step`` on a :class:`Measurement`."""
+    if isinstance(controller, PiecewiseController) and type(controller).step is PiecewiseController.step:
+        return controller.kernel()
+    step = controller.step
+
+    def f(t, x, v, force):
+        return step(t, Measurement(x, v, force))[:3]
+    return f
+
+
+def _tight(law, add, k, k_stop, T, x, v, ke, be, c, s0, limit, h):
     """Periods k.. with one sub-step each and only the surface guard: sample, propagate
     exactly, and stop at the first period with a possible crossing (a sign change or a
     dip of x that the derivative bound cannot exclude) or a divergence.
@@ -48,14 +61,15 @@ def _tight(step, add, k, n_full, T, x, v, ke, be, c, s0, limit, h):
     """
     c00, c01, c02, c10, c11, c12 = c
     cmd = None
-    while k < n_full:
+    h2 = 2.0 * h
+    while k < k_stop:
         t = k * T
-        cmd = u, mode, bv, _ = step(t, Measurement(x, v, ke * x + be * v))
+        cmd = u, mode, bv = law(t, x, v, ke * x + be * v)
         add((t, x, v, u, mode, bv))
         x1 = c00 * x + c01 * v + c02 * u
         v1 = c10 * x + c11 * v + c12 * u
         if (s0 * x1 <= 0.0 or not -limit <= x1 <= limit
-                or (s0 * v < 0.0 < s0 * v1 and min(s0 * x, s0 * x1) <= 2.0 * h * max(-s0 * v, s0 * v1))):
+                or (s0 * v < 0.0 < s0 * v1 and min(s0 * x, s0 * x1) <= h2 * max(-s0 * v, s0 * v1))):
             return k, x, v, cmd, True
         x, v = x1, v1
         k += 1
@@ -94,14 +108,14 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
     segments: list[Segment] = []
     events: list[Event] = []
     reg = region_for(signs)
-    rows: list[tuple] = []          # (t, x, ẋ, u, mode, b_v) of the open segment
+    rows = RowBuffer(6)             # (t, x, ẋ, u, mode, b_v) of the open segment
     u, mode, bv = 0.0, 0, 0.0
 
     def close_segment(contact=None):
-        a = np.array(rows, dtype=float).reshape(-1, 6)
-        segments.append(Segment(t=a[:, 0].copy(), z=a[:, 1:4].copy(), ke=reg.ke, be=reg.be,
-                                contact=signs[0] > 0 if contact is None else contact, A=reg.A, law=None, mode=a[:, 4].astype(int),
-                                damping=a[:, 5].copy()))
+        a = rows.array()            # views into one array: no copy of a long run
+        segments.append(Segment(t=a[:, 0], z=a[:, 1:4], ke=reg.ke, be=reg.be,
+                                contact=signs[0] > 0 if contact is None else contact, A=reg.A, law=None,
+                                mode=a[:, 4].astype(int), damping=a[:, 5]))
 
     add = rows.append
 
@@ -137,6 +151,7 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
     c00, c01, c02, c10, c11, c12 = reg.c
     n_full = int(t_end / T * (1 + 1e-12))      # periods that end before t_end
     tight = m == 1 and surface_only and not learning.active and sensors.ideal
+    law_fn = _law_function(controller) if tight else None
     if signs[0] > 0:
         learning.start(0.0)
     while k < n_periods:
@@ -145,9 +160,11 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
             # tight loop for the common case (one sub-step per period, only the surface
             # guard): sample, propagate exactly, and leave at the first period with a
             # possible crossing (sign change or a dip of x) or a divergence
-            k, x, v, cmd, sampled = _tight(step, add, k, n_full, T, x, v, ke, be, reg.c, s0, limit, h)
+            k, x, v, cmd, sampled = _tight(law_fn, add, k, min(n_full, k + RowBuffer.CHUNK), T, x, v, ke, be,
+                                           reg.c, s0, limit, h)
+            rows.pack()
             if cmd is not None:
-                u, mode, bv, _ = cmd
+                u, mode, bv = cmd
             if k >= n_periods:
                 break
         t = k * T
@@ -162,7 +179,7 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
             learning.observe(t, xm, vm, Fm, signs[0] > 0)
             u, mode, bv, _ = step(t, Measurement(xm, vm, Fm))
             if resample:  # replace the held command of the point recorded at the event
-                rows[-1] = (rows[-1][0], rows[-1][1], rows[-1][2], u, mode, bv)
+                rows.replace_last(rows.last()[:3] + (u, mode, bv))
                 resample = False
             else:
                 add((t, x, v, u, mode, bv))
@@ -223,7 +240,7 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
             s0 = signs[0]
             ke, be = reg.ke, reg.be
             c00, c01, c02, c10, c11, c12 = reg.c
-            rows = []
+            rows = RowBuffer(6)
             add = rows.append
             x, v, tc = xe, ve, te
             add((tc, x, v, u, mode, bv))
