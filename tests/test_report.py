@@ -83,3 +83,35 @@ def test_reproduce_matches_the_golden_metrics(report):
     out, _ = report
     violations, moved = differences(json.loads((out / "metrics.json").read_text()))
     assert violations == [], f"{len(violations)} differences, first: {violations[:5]}"
+
+
+def test_markdown_numbers_follow_the_scenarios():
+    """Issue 8: the prose reads its numbers from the scenarios and the summary, none is typed."""
+    from semidamp import load_scenario
+    from semidamp.analysis.stability import BV_POINTS
+    from semidamp.report.markdown import render_markdown
+    from semidamp.report.plan import LEARNING_SCENARIO, PAPER_FIGURES, UR10_CASES
+
+    from .golden_check import GOLDEN
+    summary = json.loads(GOLDEN.read_text())
+    figs = {n: f"{n}.png" for n in PAPER_FIGURES}
+    text = render_markdown(summary, figs)
+    for phrase in ("(rtol 1e-11)", "M = 1 kg, k_e = 1e4 N/m, b_e = 20 N·s/m, x0 = −1 m, x_d = t² − 1, F_d = 10 N",
+                   "b_f + λ·x_fd = 900 (fig. 5's damping at first touch): λ = 8.99e5", "at 1 kHz",
+                   "z₀ = [1000, 0]", "Speed mode at T = 0.01 s", "M = 10, k_p1 = 1000", "from 1 cm",
+                   "balloon k_e = 2000 N/m", "a velocity lag of 8 ms, one period of command delay",
+                   f"frozen at {BV_POINTS} values", "scan 1 N/m … 1e7 N/m", "with v = 2 m/s it is 40 N",
+                   "the three peaks coincide"):
+        assert phrase in text, phrase
+
+    sc = {n: load_scenario(n, {"plant.mass": 2.5, "sim.rtol": 1e-10}) for n in PAPER_FIGURES}
+    sc |= {c: load_scenario(c, {"controller.period": 0.02, "initial.position": -0.02}) for c in UR10_CASES}
+    sc[LEARNING_SCENARIO] = load_scenario(LEARNING_SCENARIO, {"estimator.period": 0.002, "estimator.k0": 700.0})
+    sc["ur10-plate-semiactive-real"] = load_scenario("ur10-plate-semiactive-real",
+                                                     {"actuator.lag": 0.004, "actuator.delay": 2})
+    text = render_markdown(summary, figs, sc)
+    for phrase in ("(rtol 1e-10)", "M = 2.5 kg", "at 500 Hz", "z₀ = [700, 0]", "Speed mode at T = 0.02 s",
+                   "from 2 cm", "a velocity lag of 8 / 4 ms, one period / two periods of command delay",
+                   "Stable k_e range of each UR10 case at T = 0.02 s"):
+        assert phrase in text, phrase
+    assert "M = 1 kg" not in text and "rtol 1e-11" not in text

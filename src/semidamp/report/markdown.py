@@ -1,22 +1,27 @@
 """The markdown report, written from the summary dict and the runs' scenarios only.
 
 Every number in the prose is read from the summary (the content of ``metrics.json``),
-the scenarios, the plan (:mod:`semidamp.report.plan`) or the analysis constants.
+the scenarios, the plan (:mod:`semidamp.report.plan`) or the analysis constants; none
+is typed here.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
+from ..analysis import B_TOL, K_TOL, SETTLING_BAND
+from ..analysis.stability import BV_POINTS
 from ..scenarios import load_scenario
-from .plan import ABLATION, PAPER_FIGURES, SWEEP_METRICS
+from .plan import ABLATION, PAPER_FIGURES, SWEEP_METRICS, UR10_KE_SCAN, ur10_environment
 
 __all__ = ["render_markdown", "CMP"]
 
 #: Markdown symbol of each claim comparator.
 CMP = {"approx": "≈", "eq": "=", "le": "≤", "ge": "≥", "lt": "<", "gt": ">"}
+_WORDS = ("no", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine")
+_SUPERSCRIPT = str.maketrans("0123456789", "⁰¹²³⁴⁵⁶⁷⁸⁹")
 
 
 class _Scenarios(dict):
@@ -28,6 +33,7 @@ class _Scenarios(dict):
 
 
 def _fmt(v: Any, digits: int = 5) -> str:
+    """A table cell: ``—`` for None and non-finite numbers."""
     if v is None:
         return "—"
     if isinstance(v, bool):
@@ -41,8 +47,276 @@ def _fmt(v: Any, digits: int = 5) -> str:
     return str(v)
 
 
+def _num(v: float, digits: int = 4) -> str:
+    """A number in prose: 1e4, 8.99e5, 0.25, −1."""
+    mant, e, exp = f"{v:.{digits}g}".partition("e")
+    s = f"{mant}e{int(exp)}" if e else mant
+    return "−" + s[1:] if s.startswith("-") else s
 
-def render_markdown(summary: dict[str, Any], figs: dict[str, str], scenarios: Mapping[str, Any] | None = None) -> str:
+
+def _each(scenarios: Iterable[Any], get: Callable[[Any], float], scale: float = 1.0) -> str:
+    """``get`` of each scenario as prose, the distinct values joined by " / "."""
+    return " / ".join(dict.fromkeys(_num(get(s) * scale) for s in scenarios))
+
+
+def _rate(period: float) -> str:
+    """A sample rate in prose from its period [s]: 1 kHz, 100 Hz."""
+    f = 1.0 / period
+    return f"{_num(f / 1e3)} kHz" if f >= 1e3 else f"{_num(f)} Hz"
+
+
+def _count(n: int, noun: str) -> str:
+    """"one period", "2 periods"."""
+    word = _WORDS[n] if 0 <= n < len(_WORDS) else str(n)
+    return f"{word} {noun}" + ("" if n == 1 else "s")
+
+
+def _poly(coeffs: Iterable[float], var: str = "t") -> str:
+    """An ascending polynomial in prose: (−1, 0, 1) -> "t² − 1"."""
+    terms = []
+    for i, c in reversed(list(enumerate(coeffs))):
+        if c:
+            power = "" if i == 0 else var + (str(i).translate(_SUPERSCRIPT) if i > 1 else "")
+            terms.append(("−" if c < 0 else "+", ("" if abs(c) == 1 and i else _num(abs(c))) + power))
+    if not terms:
+        return "0"
+    return ("−" if terms[0][0] == "−" else "") + "".join(
+        [terms[0][1]] + [f" {sign} {t}" for sign, t in terms[1:]])
+
+
+def _figures() -> str:
+    """The paper's figures of section 5.1 in prose: "figs. 4, 5 and 8"."""
+    nums = [fig.removeprefix("Fig. ") for fig, _ in PAPER_FIGURES.values()]
+    return "figs. " + (", ".join(nums[:-1]) + " and " + nums[-1] if len(nums) > 1 else nums[0])
+
+
+def _intervals(iv) -> str:
+    """Stable intervals in a cell; an open end (inf, or None as read back from JSON) is ∞."""
+    return ", ".join(f"[{_fmt(a)}, {'∞' if b is None or not math.isfinite(b) else _fmt(b)}]" for a, b in iv) or "empty"
+
+
+def _table(head: Iterable[str], rows: Iterable[Iterable[str]]) -> list[str]:
+    head = list(head)
+    return (["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+            + ["| " + " | ".join(r) + " |" for r in rows] + [""])
+
+
+def _paper(summary, figs, sc) -> list[str]:
+    paper = [sc[n] for n in PAPER_FIGURES]
+    p = sc["paper-fig4"]
+    fig5, fig8 = sc["paper-fig5"], sc["paper-fig8"]
+    bv5 = fig5.controller.bf + fig5.controller.lam * fig5.x_fd
+    bv8 = fig8.controller.bf + fig8.controller.lam * fig8.x_fd
+    lam_rule = (f"λ was fixed in advance by the rule b_f + λ·x_fd = {_num(bv5)} (fig. 5's damping at first "
+                f"touch): λ = {_num(fig8.controller.lam)}" if math.isclose(bv5, bv8, rel_tol=1e-9) else
+                f"λ = {_num(fig8.controller.lam)}, so b_f + λ·x_fd = {_num(bv8)} at first touch "
+                f"(fig. 5's damping there: {_num(bv5)})")
+    timing = ("Continuous-time control, as in the paper." if p.controller.period == 0 else
+              f"Control sampled at T = {_each(paper, lambda s: s.controller.period)} s (the paper's is continuous).")
+    L = ["# semidamp reproduction report", "",
+         f"Wang et al., *Virtual semi-active damping learning control for robot manipulators "
+         f"interacting with unknown environment*, J. Vibration and Control (2020), section 5.1. "
+         f"Generated by semidamp {summary['semidamp_version']} on {summary['generated']}.", "",
+         f"The simulations are faithful to the paper's equations: plant (1), bilateral "
+         f"Kelvin–Voigt contact (2) exactly as written, hybrid controller (3) switching on x, "
+         f"semi-active damping (9) with x_fd = F_d/k_e. {timing} Linear modes are solved exactly "
+         f"(matrix exponentials); the semi-active mode is integrated with DOP853 "
+         f"(rtol {_each(paper, lambda s: s.sim.rtol)}); contact and release are located "
+         f"events; every metric is refined on the dense solution. Parameters: "
+         f"M = {_each(paper, lambda s: s.plant.mass)} kg, k_e = {_each(paper, lambda s: s.environment.stiffness)} N/m, "
+         f"b_e = {_each(paper, lambda s: s.environment.damping)} N·s/m, "
+         f"x0 = {_each(paper, lambda s: s.initial.position)} m, "
+         f"x_d = {' / '.join(dict.fromkeys(_poly(s.trajectory.polynomial()) for s in paper))}, "
+         f"F_d = {_each(paper, lambda s: s.controller.force_desired)} N, "
+         f"k_p1 = {_each(paper, lambda s: s.controller.kp1)}, k_d = {_each(paper, lambda s: s.controller.kd)}, "
+         f"k_p2 = {_each(paper, lambda s: s.controller.kp2)}. For fig. 8, {lam_rule}.", "",
+         "## Metrics", ""]
+    keys = ("first_contact_s", "impact_velocity_mps", "peak_force_N", "post_impact_peak_N",
+            "max_penetration_m", "settling_time_s", "settled_at_s", "contact_losses", "airborne_s",
+            "final_force_N", "rms_force_error_N", "energy_J")
+    names = [n for n in summary["scenarios"] if n in PAPER_FIGURES]
+    L += _table(["metric"] + names, ([f"`{k}`"] + [_fmt(summary["scenarios"][n][k]) for n in names] for k in keys))
+    for name in names:
+        L += [f"### {PAPER_FIGURES[name][0]} analogue: `{name}`", "", f"![{name}]({figs[name]})", ""]
+    return L + ["![comparison](comparison.png)", ""]
+
+
+def _claims(summary) -> list[str]:
+    core = [c for c in summary["claims"] if not c.get("method") and not c["scenario"].startswith("ur10")]
+    rows = []
+    for v in core:
+        tol = f" ± {_fmt(v['tolerance'])}" if v["comparator"] in ("approx", "eq") and v["tolerance"] else ""
+        rows.append([v["id"], v["text"], f"`{v['scenario']}`: `{v['metric']}`",
+                     f"{CMP[v['comparator']]} {_fmt(v['target'])}{tol}", _fmt(v["measured"]), f"**{v['verdict']}**"])
+    n_fail = sum(v["verdict"] == "fails" for v in core)
+    return (["## Claims", "",
+             "Each verdict is computed from a claim record (`semidamp/report/claims.toml`): the "
+             "paper's words, a metric, a comparator and a tolerance.", ""]
+            + _table(["claim", "paper says", "metric", "target", "measured", "verdict"], rows)
+            + [f"{len(core) - n_fail} of {len(core)} claims about {_figures()} hold in the faithful simulation "
+               "(the learning claims follow below, per method).", ""])
+
+
+def _disagreements(summary, figs, sc) -> list[str]:
+    D = summary["disagreements"]
+    if not D:
+        return []
+    rows = [[cid, row["label"], ", ".join(_fmt(p["value"]) for p in row["points"]), _fmt(row["closest"]["value"]),
+             _fmt(row["closest"]["measured"]), "yes" if row["closest"]["holds"] else "no"]
+            for cid, sweep in D.items() for row in sweep]
+    L = ["## Where the paper and the simulation disagree", "",
+         "For each failing claim, each candidate explanation is swept on its own (all other "
+         "parameters as in the paper). The table shows the setting whose result comes "
+         "closest to the claim, and whether the claim would then hold. This explains; it "
+         "does not tune: the scenarios above are unchanged.", ""]
+    L += _table(["claim", "candidate", "values swept", "closest setting", "measured there", "claim holds there"], rows)
+    L += ["Every point of every sweep:", ""]
+    L += [f"- **{cid}**: " + "; ".join(
+        f"{row['candidate']}: " + ", ".join(f"{_fmt(p['value'])}→{_fmt(p['measured'])}" for p in row["points"])
+        for row in sweep) for cid, sweep in D.items()] + [""]
+    for key in ("sweep:controller.period", "sweep:environment.damping"):
+        if key in figs:
+            L += [f"![{key}]({figs[key]})", ""]
+    s = sc["paper-fig4"]
+    c, e = s.controller, s.environment
+    damp = (1 + c.kp2) * e.damping + c.bf + s.plant.friction
+    stiff = (1 + c.kp2) * e.stiffness
+    zeta = damp / (2 * math.sqrt(stiff * s.plant.mass))
+    return L + [
+        f"Reading the numbers: with eqs. (2) and (3) as printed, the contact closed loop of "
+        f"`paper-fig4` is M ẍ = (1 + k_p2)(F_d − k_e x − b_e ẋ) − b_f ẋ: stiffness "
+        f"(1 + k_p2)·k_e = {stiff:.4g} N/m and damping (1 + k_p2)·b_e + b_f = {damp:.4g} N·s/m, "
+        f"a damping ratio of {zeta:.3f}. The force feedback on the b_e·ẋ part of F_e acts as "
+        f"damping that the paper's discussion leaves out; the continuous loop run here lost "
+        f"contact {summary['scenarios']['paper-fig4']['contact_losses']} time(s).", ""]
+
+
+def _learning(summary, sc) -> list[str]:
+    L_ = summary["learning"]
+    est = sc[L_["scenario"]].estimator
+    cols = ("estimator_k", "estimator_b", "estimator_converged_s", "x_fd_converged_s", "peak_force_N",
+            "settling_time_s", "contact_losses", "force_rms_vs_known_N", "position_rms_vs_known_m")
+    L = [f"## Impedance learning (figs. 6–8): `{L_['scenario']}`", "",
+         f"The learner is fed from the instant of first contact at {_rate(est.period)}; x_fd = F_d / max(k̂, k_min) "
+         f"is updated at every sample and uses z₀ = [{_num(est.k0)}, {_num(est.b0)}] until then. The scenario's "
+         f"default method is **{L_['default_method']}** (the best well-posed one, see the benchmark in the README). "
+         f"`bfgs` is the paper's Algorithm 1 in its canonical reading: per-sample cost, z and B⁻¹ "
+         f"carried over.", ""]
+    L += _table(["method"] + [f"`{c}`" for c in cols],
+                ([m] + [_fmt(row[c]) for c in cols] for m, row in L_["methods"].items()))
+    L += [f"`converged_s` counts from first contact until |k̂ − k_e| ≤ {_num(K_TOL * 100)} % and "
+          f"|b̂ − b_e| ≤ {_num(B_TOL * 100)} % hold to the end; — means never.", "",
+          "![fig6](fig6_estimates.png)", "", "![fig7](fig7_x_fd.png)", "", "![fig8 learning](fig8_learning.png)", ""]
+    return L + _table(["claim", "method", "measured", "target", "verdict"],
+                      ([v["text"], v["method"], _fmt(v["measured"]), f"≤ {_fmt(v['target'])}", f"**{v['verdict']}**"]
+                       for v in summary["claims"] if v.get("method")))
+
+
+def _ur10(summary, sc) -> list[str]:
+    U = summary["ur10"]
+    cases = [sc[c] for c in U["cases"]]
+    real = [sc[c + "-real"] for c in U["cases"]]
+    env = {}
+    for name in ("balloon", "plate"):
+        of = [sc[c] for c in U["cases"] if ur10_environment(c) == name]
+        env[name] = (f"k_e = {_each(of, lambda s: s.environment.stiffness)} N/m, "
+                     f"b_e = {_each(of, lambda s: s.environment.damping)} N·s/m")
+    learners = [s for s in cases if s.estimator.method != "none"]
+    L = ["## UR10 experiments in simulation (section 5.2, figs. 10–14)", "",
+         f"Speed mode at T = {_each(cases, lambda s: s.controller.period)} s: v_cmd,k = v_cmd,k−1 + "
+         f"T·(F_c,k − F_k)/M with M = {_each(cases, lambda s: s.controller.mass)}, "
+         f"k_p1 = {_each(cases, lambda s: s.controller.kp1)}, k_d = {_each(cases, lambda s: s.controller.kd)}, "
+         f"k_p2 = {_each(cases, lambda s: s.controller.kp2)}, approach at "
+         f"{_each(cases, lambda s: s.trajectory.velocity)} m/s from "
+         f"{_each(cases, lambda s: -s.initial.position, 100)} cm before the surface, learner "
+         f"z₀ = [{_each(learners, lambda s: s.estimator.k0)}, {_each(learners, lambda s: s.estimator.b0)}]. "
+         f"The paper gives no k_e or b_e; the scenario files argue them (balloon {env['balloon']}; "
+         f"plate as seen through sensor and tool {env['plate']}). The `-real` variants add force samples at "
+         f"{' / '.join(dict.fromkeys(_rate(s.sensor.force_period) for s in real))} "
+         f"(σ {_each(real, lambda s: s.sensor.force_noise)} N, {_each(real, lambda s: s.sensor.force_cutoff)} Hz "
+         f"low-pass), position and velocity noise, a velocity lag of {_each(real, lambda s: s.actuator.lag, 1e3)} ms, "
+         f"{' / '.join(dict.fromkeys(_count(s.actuator.delay, 'period') for s in real))} of command delay and "
+         f"speedL's default acceleration limit of {_each(real, lambda s: s.actuator.accel_limit)} m/s².", ""]
+    keys = ("peak_force_N", "post_impact_peak_N", "settling_time_s", "contact_losses", "final_force_N",
+            "estimator_converged_s", "success")
+    L += _table(["case", "variant"] + [f"`{k}`" for k in keys],
+                ([c, var] + [_fmt(d[var][k]) for k in keys] for c, d in U["cases"].items() for var in ("ideal", "real")))
+    for suf in ("", "-real"):
+        for fn in (f"fig10_balloon{suf}.png", f"fig11_balloon_learning{suf}_k.png",
+                   f"fig11_balloon_learning{suf}_xfd.png", f"fig13_plate{suf}.png",
+                   f"fig14_plate_learning{suf}_k.png", f"fig14_plate_learning{suf}_xfd.png"):
+            L += [f"![{fn}]({fn})", ""]
+    L += ["### Claims of section 5.2", ""]
+    L += _table(["claim", "scenario", "metric", "target", "measured", "verdict"],
+                ([v["text"], f"`{v['scenario']}`", f"`{v['metric']}`", f"{CMP[v['comparator']]} {_fmt(v['target'])}",
+                  _fmt(v["measured"]), f"**{v['verdict']}**"] for v in summary["claims"]
+                 if v["scenario"].startswith("ur10")))
+    L += ["### How the results change with k_e (ideal variants)", "",
+          f"A case converges when the run completes and the force settles in the ±{_num(SETTLING_BAND * 100)} % band.",
+          ""]
+    for c, rows in U["ke_sweep"].items():
+        ok = [r["k_e"] for r in rows if r["converges"]]
+        span = f"converges for k_e in {{{', '.join(_fmt(k) for k in ok)}}} N/m" if ok else "converges for none"
+        L.append(f"- **{c}**: {span}; " + "; ".join(
+            f"{_fmt(r['k_e'])} → {'settles in ' + _fmt(r['settling_time_s']) + ' s' if r['converges'] else 'does not converge'}"
+            f" (peak {_fmt(r['peak_force_N'])} N)" for r in rows))
+    L += ["", "### Which ingredient of the realistic variant matters", "",
+          "Each ingredient alone, added to the ideal case:", ""]
+    return L + _table(["case"] + [lab for lab, _ in ABLATION], ([c] + [
+        (f"settles in {_fmt(r['settling_time_s'])} s" if r["converges"] else "no convergence")
+        + f", peak {_fmt(r['peak_force_N'])} N" for r in rows] for c, rows in U["ablation"].items()))
+
+
+def _stability(summary, sc) -> list[str]:
+    S = summary["stability"]
+    L = ["## Stability of the linear modes", "",
+         "Each linear mode is analysed exactly: the continuous closed loop by its eigenvalues, the "
+         "sampled loops by the zero-order-hold (or speed-mode) discretisation with the actuator's lag "
+         f"and delay; contact modes with b_v frozen at {BV_POINTS} values over [0, min(λ·x_fd, b_v,max)]. "
+         "`stable` requires every mode stable over the whole b_v range, which is conservative for "
+         "λ > 0: the closed loop passes through large b_v only briefly.", "",
+         "![stability map](stability_map.png)", "",
+         "Largest stable control period (sampled force mode, every T' ≤ T stable): " + "; ".join(
+             f"`{n}` {_fmt(t)} s" for n, t in S["largest_stable_T"].items()) + ".", "",
+         f"Stable k_e range of each UR10 case at T = {_each([sc[c] for c in S['ur10_stable_ke']], lambda s: s.controller.period)} s "
+         f"(scan {_num(UR10_KE_SCAN[0])} N/m … {_num(UR10_KE_SCAN[-1])} N/m, edges refined):", ""]
+    L += [f"- `{c}`: {_intervals(iv)} N/m" for c, iv in S["ur10_stable_ke"].items()]
+    L += ["", "Stable intervals of b_f, k_p2 and λ·x_fd (others as in the case), for several k_e:", ""]
+    L += _table(["case", "k_e [N/m]", "b_f", "k_p2", "λ·x_fd"],
+                ([c, _fmt(float(ke)), _intervals(iv["bf"]), _intervals(iv["kp2"]), _intervals(iv["bv0"])]
+                 for c, per in S["intervals"].items() for ke, iv in per.items()))
+    L += ["The paper's conditions, evaluated in SI units (they mix N/m with N·s/m and kg, so a change "
+          "of units can change a verdict; they do not enter `stable`):", ""]
+    conds = [(c["condition"], c["at"]) for c in next(iter(S["verdicts"].values()))["paper_conditions"]]
+    return L + _table(["scenario", "stable (exact)"] + [f"{a} at {b}" for a, b in conds],
+                      ([f"`{n}`", "yes" if v["stable"] else "no"] + [
+                          f"{'holds' if c['holds'] else 'fails'} ({_fmt(c['lhs'], 3)} vs {_fmt(c['rhs'], 3)})"
+                          for c in v["paper_conditions"]] for n, v in S["verdicts"].items()))
+
+
+def _lambda_and_notes(summary, sc) -> list[str]:
+    fig8 = sc["paper-fig8"]
+    L = [f"## λ sweep (paper-fig8, b_f = {_num(fig8.controller.bf)})", ""]
+    L += _table(["λ [N·s/m²]"] + [f"`{m}`" for m in SWEEP_METRICS],
+                ([_fmt(row["lam"])] + [_fmt(row[m]) for m in SWEEP_METRICS] for row in summary["lambda_sweep"]))
+    runs = [summary["scenarios"][n] for n in PAPER_FIGURES]
+    v = runs[0]["impact_velocity_mps"]
+    jump = "The force jump b_e·v at first touch is physics of the Kelvin–Voigt model and is included in `peak_force_N`"
+    if v is not None:
+        f = sc["paper-fig4"].environment.damping * v
+        same = all(r["impact_velocity_mps"] is not None and math.isclose(r["impact_velocity_mps"], v, rel_tol=1e-6)
+                   and math.isclose(r["peak_force_N"], f, rel_tol=1e-6) for r in runs)
+        jump += f"; with v = {_num(v, 3)} m/s it is {_num(f, 3)} N" + (
+            f" for every controller, which is why the {_WORDS[len(runs)]} peaks coincide" if same else "")
+    return L + ["![lambda sweep](lambda_sweep.png)", "", "## Notes", "",
+                "- Eq. (7) prints |x − x_d|; eq. (9) and the text use x_fd = F_d/k_e. semidamp uses x_fd.",
+                "- Eq. (2) is bilateral as written: for x > 0 the force k_e x + b_e ẋ can be negative "
+                "when the manipulator withdraws fast. `environment.unilateral = true` clamps it at 0.",
+                f"- {jump}.", ""]
+
+
+def render_markdown(summary: dict[str, Any], figs: Mapping[str, str],
+                    scenarios: Mapping[str, Any] | None = None) -> str:
     """The text of ``report.md``.
 
     Parameters
@@ -50,259 +324,19 @@ def render_markdown(summary: dict[str, Any], figs: dict[str, str], scenarios: Ma
     summary : dict
         The summary of :func:`semidamp.report.run.run_plan` (the content of
         ``metrics.json``, also as read back from it).
-    figs : dict
+    figs : mapping of str to str
         Figure file names by key, from :func:`semidamp.report.draw.draw_figures`.
     scenarios : mapping of str to Scenario, optional
-        The scenarios the prose reads its parameters from, by name; a name left out is
-        loaded with :func:`semidamp.load_scenario`.
+        The scenarios the prose reads its parameters from, by name (the paper and UR10
+        scenarios, their ``-real`` variants and the learning scenario); a name left out
+        is loaded with :func:`semidamp.load_scenario`.
 
     Returns
     -------
     str
         Markdown text.
     """
-    scenarios = _Scenarios(scenarios or {})
-    L: list[str] = []
-    w = L.append
-    w("# semidamp reproduction report")
-    w("")
-    w(f"Wang et al., *Virtual semi-active damping learning control for robot manipulators "
-      f"interacting with unknown environment*, J. Vibration and Control (2020), section 5.1. "
-      f"Generated by semidamp {summary['semidamp_version']} on {summary['generated']}.")
-    w("")
-    w("The simulations are faithful to the paper's equations: plant (1), bilateral "
-      "Kelvin–Voigt contact (2) exactly as written, hybrid controller (3) switching on x, "
-      "semi-active damping (9) with x_fd = F_d/k_e. Continuous-time control, as in the "
-      "paper. Linear modes are solved exactly (matrix exponentials); the semi-active "
-      "mode is integrated with DOP853 (rtol 1e-11); contact and release are located "
-      "events; every metric is refined on the dense solution. Parameters: M = 1 kg, "
-      "k_e = 1e4 N/m, b_e = 20 N·s/m, x0 = −1 m, x_d = t² − 1, F_d = 10 N, k_p1 = 5000, "
-      "k_d = 100, k_p2 = 100. For fig. 8, λ was fixed in advance by the rule "
-      "b_f + λ·x_fd = 900 (fig. 5's damping at first touch): λ = 8.99e5.")
-    w("")
-    w("## Metrics")
-    w("")
-    keys = ("first_contact_s", "impact_velocity_mps", "peak_force_N", "post_impact_peak_N",
-            "max_penetration_m", "settling_time_s", "settled_at_s", "contact_losses", "airborne_s",
-            "final_force_N", "rms_force_error_N", "energy_J")
-    names = [n for n in summary["scenarios"] if n in PAPER_FIGURES]
-    w("| metric | " + " | ".join(names) + " |")
-    w("|---|" + "---|" * len(names))
-    for k in keys:
-        w(f"| `{k}` | " + " | ".join(_fmt(summary["scenarios"][n][k]) for n in names) + " |")
-    w("")
-    for name in names:
-        if name not in PAPER_FIGURES:
-            continue
-        fig = PAPER_FIGURES[name][0]
-        w(f"### {fig} analogue: `{name}`")
-        w("")
-        w(f"![{name}]({figs[name]})")
-        w("")
-    w("![comparison](comparison.png)")
-    w("")
-    w("## Claims")
-    w("")
-    w("Each verdict is computed from a claim record (`semidamp/report/claims.toml`): the "
-      "paper's words, a metric, a comparator and a tolerance.")
-    w("")
-    w("| claim | paper says | metric | target | measured | verdict |")
-    w("|---|---|---|---|---|---|")
-    for v in [c for c in summary["claims"] if not c.get("method") and not c["scenario"].startswith("ur10")]:
-        cmp = CMP[v["comparator"]]
-        tol = f" ± {_fmt(v['tolerance'])}" if v["comparator"] in ("approx", "eq") and v["tolerance"] else ""
-        w(f"| {v['id']} | {v['text']} | `{v['scenario']}`: `{v['metric']}` | {cmp} {_fmt(v['target'])}{tol} "
-          f"| {_fmt(v['measured'])} | **{v['verdict']}** |")
-    w("")
-    core = [c for c in summary["claims"] if not c.get("method") and not c["scenario"].startswith("ur10")]
-    n_fail = sum(v["verdict"] == "fails" for v in core)
-    w(f"{len(core) - n_fail} of {len(core)} claims about figs. 4, 5 and 8 hold in the faithful simulation "
-      "(the learning claims follow below, per method).")
-    w("")
-    if summary["disagreements"]:
-        w("## Where the paper and the simulation disagree")
-        w("")
-        w("For each failing claim, each candidate explanation is swept on its own (all other "
-          "parameters as in the paper). The table shows the setting whose result comes "
-          "closest to the claim, and whether the claim would then hold. This explains; it "
-          "does not tune: the scenarios above are unchanged.")
-        w("")
-        w("| claim | candidate | values swept | closest setting | measured there | claim holds there |")
-        w("|---|---|---|---|---|---|")
-        for cid, rows in summary["disagreements"].items():
-            for row in rows:
-                vals = ", ".join(_fmt(p["value"]) for p in row["points"])
-                best = row["closest"]
-                w(f"| {cid} | {row['label']} | {vals} | {_fmt(best['value'])} | {_fmt(best['measured'])} "
-                  f"| {'yes' if best['holds'] else 'no'} |")
-        w("")
-        w("Every point of every sweep:")
-        w("")
-        for cid, rows in summary["disagreements"].items():
-            w(f"- **{cid}**: " + "; ".join(
-                f"{row['candidate']}: " + ", ".join(f"{_fmt(p['value'])}→{_fmt(p['measured'])}" for p in row["points"])
-                for row in rows))
-        w("")
-        for key in ("sweep:controller.period", "sweep:environment.damping"):
-            if key in figs:
-                w(f"![{key}]({figs[key]})")
-                w("")
-        sc = scenarios["paper-fig4"]
-        c, e = sc.controller, sc.environment
-        damp = (1 + c.kp2) * e.damping + c.bf + sc.plant.friction
-        stiff = (1 + c.kp2) * e.stiffness
-        zeta = damp / (2 * math.sqrt(stiff * sc.plant.mass))
-        w(f"Reading the numbers: with eqs. (2) and (3) as printed, the contact closed loop of "
-          f"`paper-fig4` is M ẍ = (1 + k_p2)(F_d − k_e x − b_e ẋ) − b_f ẋ: stiffness "
-          f"(1 + k_p2)·k_e = {stiff:.4g} N/m and damping (1 + k_p2)·b_e + b_f = {damp:.4g} N·s/m, "
-          f"a damping ratio of {zeta:.3f}. The force feedback on the b_e·ẋ part of F_e acts as "
-          f"damping that the paper's discussion leaves out; the continuous loop run here lost "
-          f"contact {summary['scenarios']['paper-fig4']['contact_losses']} time(s).")
-        w("")
-    L_ = summary["learning"]
-    w("## Impedance learning (figs. 6–8): `paper-fig8-learning`")
-    w("")
-    w(f"The learner is fed from the instant of first contact at 1 kHz; x_fd = F_d / max(k̂, k_min) "
-      f"is updated at every sample and uses z₀ = [1000, 0] until then. The scenario's default "
-      f"method is **{L_['default_method']}** (the best well-posed one, see the benchmark in the README). "
-      f"`bfgs` is the paper's Algorithm 1 in its canonical reading: per-sample cost, z and B⁻¹ "
-      f"carried over.")
-    w("")
-    cols = ("estimator_k", "estimator_b", "estimator_converged_s", "x_fd_converged_s", "peak_force_N",
-            "settling_time_s", "contact_losses", "force_rms_vs_known_N", "position_rms_vs_known_m")
-    w("| method | " + " | ".join(f"`{c}`" for c in cols) + " |")
-    w("|---|" + "---|" * len(cols))
-    for m, row in L_["methods"].items():
-        w(f"| {m} | " + " | ".join(_fmt(row[c]) for c in cols) + " |")
-    w("")
-    w("`converged_s` counts from first contact until |k̂ − k_e| ≤ 1 % and |b̂ − b_e| ≤ 5 % hold to "
-      "the end; — means never.")
-    w("")
-    w("![fig6](fig6_estimates.png)")
-    w("")
-    w("![fig7](fig7_x_fd.png)")
-    w("")
-    w("![fig8 learning](fig8_learning.png)")
-    w("")
-    w("| claim | method | measured | target | verdict |")
-    w("|---|---|---|---|---|")
-    for v in summary["claims"]:
-        if v.get("method"):
-            w(f"| {v['text']} | {v['method']} | {_fmt(v['measured'])} | ≤ {_fmt(v['target'])} | **{v['verdict']}** |")
-    w("")
-    U = summary["ur10"]
-    w("## UR10 experiments in simulation (section 5.2, figs. 10–14)")
-    w("")
-    w("Speed mode at T = 0.01 s: v_cmd,k = v_cmd,k−1 + T·(F_c,k − F_k)/M with M = 10, k_p1 = 1000, "
-      "k_d = 10, k_p2 = 10, approach at 0.03 m/s from 1 cm before the surface, learner z₀ = [50, 0]. "
-      "The paper gives no k_e or b_e; the scenario files argue them (balloon k_e = 2000 N/m, "
-      "b_e = 1 N·s/m; plate as seen through sensor and tool k_e = 1e5 N/m, b_e = 30 N·s/m). The "
-      "`-real` variants add a 100 Hz force sensor (σ 0.1 N, 15 Hz low-pass), position and velocity "
-      "noise, an 8 ms velocity lag, one period of command delay and speedL's default 0.25 m/s² "
-      "acceleration limit.")
-    w("")
-    keys = ("peak_force_N", "post_impact_peak_N", "settling_time_s", "contact_losses", "final_force_N",
-            "estimator_converged_s", "success")
-    w("| case | variant | " + " | ".join(f"`{k}`" for k in keys) + " |")
-    w("|---|---|" + "---|" * len(keys))
-    for c, d in U["cases"].items():
-        for var in ("ideal", "real"):
-            w(f"| {c} | {var} | " + " | ".join(_fmt(d[var][k]) for k in keys) + " |")
-    w("")
-    for suf in ("", "-real"):
-        for fn in (f"fig10_balloon{suf}.png", f"fig11_balloon_learning{suf}_k.png",
-                   f"fig11_balloon_learning{suf}_xfd.png", f"fig13_plate{suf}.png",
-                   f"fig14_plate_learning{suf}_k.png", f"fig14_plate_learning{suf}_xfd.png"):
-            w(f"![{fn}]({fn})")
-            w("")
-    w("### Claims of section 5.2")
-    w("")
-    w("| claim | scenario | metric | target | measured | verdict |")
-    w("|---|---|---|---|---|---|")
-    for v in summary["claims"]:
-        if v["scenario"].startswith("ur10"):
-            w(f"| {v['text']} | `{v['scenario']}` | `{v['metric']}` | {CMP[v['comparator']]} {_fmt(v['target'])} "
-              f"| {_fmt(v['measured'])} | **{v['verdict']}** |")
-    w("")
-    w("### How the results change with k_e (ideal variants)")
-    w("")
-    w("A case converges when the run completes and the force settles in the ±2 % band.")
-    w("")
-    for c, rows in U["ke_sweep"].items():
-        ok = [r["k_e"] for r in rows if r["converges"]]
-        span = f"converges for k_e in {{{', '.join(_fmt(k) for k in ok)}}} N/m" if ok else "converges for none"
-        w(f"- **{c}**: {span}; " + "; ".join(
-            f"{_fmt(r['k_e'])} → {'settles in ' + _fmt(r['settling_time_s']) + ' s' if r['converges'] else 'does not converge'}"
-            f" (peak {_fmt(r['peak_force_N'])} N)" for r in rows))
-    w("")
-    w("### Which ingredient of the realistic variant matters")
-    w("")
-    w("Each ingredient alone, added to the ideal case:")
-    w("")
-    w("| case | " + " | ".join(lab for lab, _ in ABLATION) + " |")
-    w("|---|" + "---|" * len(ABLATION))
-    for c, rows in U["ablation"].items():
-        w(f"| {c} | " + " | ".join(
-            (f"settles in {_fmt(r['settling_time_s'])} s" if r["converges"] else "no convergence")
-            + f", peak {_fmt(r['peak_force_N'])} N" for r in rows) + " |")
-    w("")
-    S = summary["stability"]
-    w("## Stability of the linear modes")
-    w("")
-    w("Each linear mode is analysed exactly: the continuous closed loop by its eigenvalues, the "
-      "sampled loops by the zero-order-hold (or speed-mode) discretisation with the actuator's lag "
-      "and delay; contact modes with b_v frozen at 21 values over [0, min(λ·x_fd, b_v,max)]. "
-      "`stable` requires every mode stable over the whole b_v range, which is conservative for "
-      "λ > 0: the closed loop passes through large b_v only briefly.")
-    w("")
-    w("![stability map](stability_map.png)")
-    w("")
-    w("Largest stable control period (sampled force mode, every T' ≤ T stable): " + "; ".join(
-        f"`{n}` {_fmt(t)} s" for n, t in S["largest_stable_T"].items()) + ".")
-    w("")
-    w("Stable k_e range of each UR10 case at T = 0.01 s (scan 1 N/m … 1e7 N/m, edges refined):")
-    w("")
-    for c, iv in S["ur10_stable_ke"].items():
-        txt = ", ".join(f"[{_fmt(a)}, {_fmt(b) if math.isfinite(b) else '∞'}]" for a, b in iv) or "empty"
-        w(f"- `{c}`: {txt} N/m")
-    w("")
-    w("Stable intervals of b_f, k_p2 and λ·x_fd (others as in the case), for several k_e:")
-    w("")
-    w("| case | k_e [N/m] | b_f | k_p2 | λ·x_fd |")
-    w("|---|---|---|---|---|")
-    for c, per in S["intervals"].items():
-        for ke, iv in per.items():
-            cell = {k: (", ".join(f"[{_fmt(a)}, {_fmt(b) if math.isfinite(b) else '∞'}]" for a, b in v) or "empty")
-                    for k, v in iv.items()}
-            w(f"| {c} | {_fmt(float(ke))} | {cell['bf']} | {cell['kp2']} | {cell['bv0']} |")
-    w("")
-    w("The paper's conditions, evaluated in SI units (they mix N/m with N·s/m and kg, so a change "
-      "of units can change a verdict; they do not enter `stable`):")
-    w("")
-    conds = [(c["condition"], c["at"]) for c in next(iter(S["verdicts"].values()))["paper_conditions"]]
-    w("| scenario | stable (exact) | " + " | ".join(f"{a} at {b}" for a, b in conds) + " |")
-    w("|---|---|" + "---|" * len(conds))
-    for n, v in S["verdicts"].items():
-        w(f"| `{n}` | {'yes' if v['stable'] else 'no'} | " + " | ".join(
-            f"{'holds' if c['holds'] else 'fails'} ({_fmt(c['lhs'], 3)} vs {_fmt(c['rhs'], 3)})"
-            for c in v["paper_conditions"]) + " |")
-    w("")
-    w("## λ sweep (paper-fig8, b_f = 1)")
-    w("")
-    w("| λ [N·s/m²] | " + " | ".join(f"`{m}`" for m in SWEEP_METRICS) + " |")
-    w("|---|" + "---|" * len(SWEEP_METRICS))
-    for row in summary["lambda_sweep"]:
-        w(f"| {_fmt(row['lam'])} | " + " | ".join(_fmt(row[m]) for m in SWEEP_METRICS) + " |")
-    w("")
-    w("![lambda sweep](lambda_sweep.png)")
-    w("")
-    w("## Notes")
-    w("")
-    w("- Eq. (7) prints |x − x_d|; eq. (9) and the text use x_fd = F_d/k_e. semidamp uses x_fd.")
-    w("- Eq. (2) is bilateral as written: for x > 0 the force k_e x + b_e ẋ can be negative "
-      "when the manipulator withdraws fast. `environment.unilateral = true` clamps it at 0.")
-    w("- The force jump b_e·v at first touch is physics of the Kelvin–Voigt model and is "
-      "included in `peak_force_N`; with v = 2 m/s it is 40 N for every controller, which is "
-      "why the three peaks coincide.")
-    w("")
+    sc = _Scenarios(scenarios or {})
+    L = (_paper(summary, figs, sc) + _claims(summary) + _disagreements(summary, figs, sc) + _learning(summary, sc)
+         + _ur10(summary, sc) + _stability(summary, sc) + _lambda_and_notes(summary, sc))
     return "\n".join(L) + "\n"
