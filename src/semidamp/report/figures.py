@@ -21,6 +21,17 @@ def _finish(fig, path, title: str) -> None:
     plt.close(fig)
 
 
+def _position_force_finish(fig, axes, path, title: str, *, legend_size: int) -> None:
+    """Labels, grid and legends of a position [mm] over force [N] pair of panels, then save."""
+    axes[0].set_ylabel("x [mm]")
+    axes[1].set_ylabel("F_e [N]")
+    axes[1].set_xlabel("t [s]")
+    for a in axes:
+        a.grid(alpha=0.3)
+        a.legend(fontsize=legend_size)
+    _finish(fig, path, title)
+
+
 def _contact_window(result) -> tuple[float, float] | None:
     ev = [e.t for e in result.events if e.kind == "contact"]
     if not ev:
@@ -89,13 +100,7 @@ def plot_comparison(results: dict, path, *, title: str) -> None:
         sel = slice(None) if win is None else (r.t >= win[0]) & (r.t <= win[1])
         axes[0].plot(r.t[sel], r.x[sel] * 1e3, lw=1, label=label)
         axes[1].plot(r.t[sel], r.force[sel], lw=1, label=label)
-    axes[0].set_ylabel("x [mm]")
-    axes[1].set_ylabel("F_e [N]")
-    axes[1].set_xlabel("t [s]")
-    for a in axes:
-        a.grid(alpha=0.3)
-        a.legend(fontsize=8)
-    _finish(fig, path, title)
+    _position_force_finish(fig, axes, path, title, legend_size=8)
 
 
 def plot_sweep(xs: Sequence[float], series: dict[str, Sequence[float | None]], path, *,
@@ -177,13 +182,7 @@ def plot_cases(results: dict, path, *, title: str) -> None:
     if top > 20 * fd:
         axes[1].set_ylim(-0.5 * fd, 6 * fd)
         axes[1].set_title(f"force clipped at {6 * fd:g} N (peak {top:.3g} N)", fontsize=8)
-    axes[0].set_ylabel("x [mm]")
-    axes[1].set_ylabel("F_e [N]")
-    axes[1].set_xlabel("t [s]")
-    for a in axes:
-        a.grid(alpha=0.3)
-        a.legend(fontsize=7)
-    _finish(fig, path, title)
+    _position_force_finish(fig, axes, path, title, legend_size=7)
 
 
 def plot_stability_map(maps: dict, periods, stiffnesses, path, *, title: str) -> None:

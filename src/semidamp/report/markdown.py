@@ -92,7 +92,8 @@ def _figures() -> str:
 
 def _intervals(iv) -> str:
     """Stable intervals in a cell; an open end (inf, or None as read back from JSON) is ∞."""
-    return ", ".join(f"[{_fmt(a)}, {'∞' if b is None or not math.isfinite(b) else _fmt(b)}]" for a, b in iv) or "empty"
+    ends = [(_fmt(a), "∞" if b is None or not math.isfinite(b) else _fmt(b)) for a, b in iv]
+    return ", ".join(f"[{a}, {b}]" for a, b in ends) or "empty"
 
 
 def _table(head: Iterable[str], rows: Iterable[Iterable[str]]) -> list[str]:
@@ -240,7 +241,8 @@ def _ur10(summary, sc) -> list[str]:
     keys = ("peak_force_N", "post_impact_peak_N", "settling_time_s", "contact_losses", "final_force_N",
             "estimator_converged_s", "success")
     L += _table(["case", "variant"] + [f"`{k}`" for k in keys],
-                ([c, var] + [_fmt(d[var][k]) for k in keys] for c, d in U["cases"].items() for var in ("ideal", "real")))
+                ([c, var] + [_fmt(d[var][k]) for k in keys]
+                 for c, d in U["cases"].items() for var in ("ideal", "real")))
     for suf in ("", "-real"):
         for fn in (f"fig10_balloon{suf}.png", f"fig11_balloon_learning{suf}_k.png",
                    f"fig11_balloon_learning{suf}_xfd.png", f"fig13_plate{suf}.png",
@@ -258,7 +260,8 @@ def _ur10(summary, sc) -> list[str]:
         ok = [r["k_e"] for r in rows if r["converges"]]
         span = f"converges for k_e in {{{', '.join(_fmt(k) for k in ok)}}} N/m" if ok else "converges for none"
         L.append(f"- **{c}**: {span}; " + "; ".join(
-            f"{_fmt(r['k_e'])} → {'settles in ' + _fmt(r['settling_time_s']) + ' s' if r['converges'] else 'does not converge'}"
+            f"{_fmt(r['k_e'])} → "
+            f"{'settles in ' + _fmt(r['settling_time_s']) + ' s' if r['converges'] else 'does not converge'}"
             f" (peak {_fmt(r['peak_force_N'])} N)" for r in rows))
     L += ["", "### Which ingredient of the realistic variant matters", "",
           "Each ingredient alone, added to the ideal case:", ""]
@@ -278,7 +281,8 @@ def _stability(summary, sc) -> list[str]:
          "![stability map](stability_map.png)", "",
          "Largest stable control period (sampled force mode, every T' ≤ T stable): " + "; ".join(
              f"`{n}` {_fmt(t)} s" for n, t in S["largest_stable_T"].items()) + ".", "",
-         f"Stable k_e range of each UR10 case at T = {_each([sc[c] for c in S['ur10_stable_ke']], lambda s: s.controller.period)} s "
+         f"Stable k_e range of each UR10 case at "
+         f"T = {_each([sc[c] for c in S['ur10_stable_ke']], lambda s: s.controller.period)} s "
          f"(scan {_num(UR10_KE_SCAN[0])} N/m … {_num(UR10_KE_SCAN[-1])} N/m, edges refined):", ""]
     L += [f"- `{c}`: {_intervals(iv)} N/m" for c, iv in S["ur10_stable_ke"].items()]
     L += ["", "Stable intervals of b_f, k_p2 and λ·x_fd (others as in the case), for several k_e:", ""]
@@ -301,7 +305,8 @@ def _lambda_and_notes(summary, sc) -> list[str]:
                 ([_fmt(row["lam"])] + [_fmt(row[m]) for m in SWEEP_METRICS] for row in summary["lambda_sweep"]))
     runs = [summary["scenarios"][n] for n in PAPER_FIGURES]
     v = runs[0]["impact_velocity_mps"]
-    jump = "The force jump b_e·v at first touch is physics of the Kelvin–Voigt model and is included in `peak_force_N`"
+    jump = ("The force jump b_e·v at first touch is physics of the Kelvin–Voigt model and is included in "
+            "`peak_force_N`")
     if v is not None:
         f = sc["paper-fig4"].environment.damping * v
         same = all(r["impact_velocity_mps"] is not None and math.isclose(r["impact_velocity_mps"], v, rel_tol=1e-6)
