@@ -20,7 +20,7 @@ from typing import NamedTuple, Protocol, runtime_checkable
 import numpy as np
 
 __all__ = ["Guard", "Law", "StateBlock", "Measurement", "Command", "Controller", "PiecewiseAffine",
-           "PiecewiseController",
+           "PiecewiseController", "law_function",
            "FREE", "CONTACT", "SURFACE"]
 
 #: Controller mode codes (the ``mode`` array of a result).
@@ -283,6 +283,35 @@ class PiecewiseController:
         guards = self.guards()
         f = self._kernel if guards is self._kernel_guards else self.kernel()
         return Command(*f(t, measurement[0], measurement[1], measurement[2]))
+
+
+def law_function(controller, *, frozen: bool = False):
+    """``f(t, x, ẋ, F) -> (F_c [N], mode, b_v [N·s/m])`` of any controller.
+
+    For a :class:`PiecewiseController` whose ``step`` is the mixin's, this is its compiled
+    :meth:`~PiecewiseController.kernel` (the code ``step`` runs), without the
+    ``Measurement`` and ``Command`` objects; otherwise it calls ``step``.
+
+    Parameters
+    ----------
+    controller : Controller
+    frozen : bool
+        True: the kernel of the current law, valid only while the controller's
+        parameters do not change (no learning). False: follows every change.
+    """
+    if isinstance(controller, PiecewiseController) and type(controller).step is PiecewiseController.step:
+        if frozen:
+            return controller.kernel()
+        kernel = controller.kernel
+
+        def follow(t, x, xdot, force):
+            return kernel()(t, x, xdot, force)
+        return follow
+    step = controller.step
+
+    def f(t, x, xdot, force):
+        return step(t, Measurement(x, xdot, force))[:3]
+    return f
 
 
 def _compile(ctrl, guards):

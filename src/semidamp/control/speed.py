@@ -17,7 +17,7 @@ from collections import deque
 
 import numpy as np
 
-from .base import Command, Measurement
+from .base import Command, Measurement, law_function
 
 __all__ = ["SpeedMode"]
 
@@ -52,35 +52,47 @@ class SpeedMode:
         self.inner, self.mass, self.period = inner, float(mass), float(period)
         self.max_speed, self.delay = float(max_speed), delay
         self._gain = self.period / self.mass
+        self._queue: deque = deque()
+        self.v_cmd = 0.0
         self.reset()
+        self._kernel = self.kernel()
 
     def reset(self, velocity: float = 0.0) -> None:
         """Start with v_cmd = ``velocity`` [m/s] (the robot's current speed) and the
         delay line full of it; resets the inner controller too."""
         self.inner.reset()
         self.v_cmd = float(velocity)
-        self._queue = deque([self.v_cmd] * self.delay)
+        self._queue.clear()
+        self._queue.extend([self.v_cmd] * self.delay)
 
     def set_stiffness(self, stiffness: float) -> None:
         """Pass a (learned) stiffness k [N/m] to the inner force law (x_fd = F_d/k)."""
         self.inner.set_stiffness(stiffness)
 
+    def kernel(self):
+        """``f(t, x, ẋ, F) -> (F_c [N], mode, b_v [N·s/m], v_r [m/s])`` on floats: one step
+        of the speed mode (what :meth:`step` runs); it follows changes of the inner law."""
+        law = law_function(self.inner)
+        T, M, vmax, delay, q = self.period, self.mass, self.max_speed, self.delay, self._queue
+
+        def f(t, x, xdot, force):
+            u, mode, bv = law(t, x, xdot, force)
+            v = self.v_cmd + T * (u - force) / M                  # section 5.2
+            if v > vmax:
+                v = vmax
+            elif v < -vmax:
+                v = -vmax
+            self.v_cmd = v
+            if delay:
+                q.append(v)
+                v = q.popleft()
+            return u, mode, bv, v
+        return f
+
     def step(self, t: float, measurement: Measurement) -> Command:
         """F_c from the inner law, then v_cmd,k = v_cmd,k−1 + T (F_c − F)/M, saturated,
         delayed; returns the command with ``velocity`` = the reference sent now [m/s]."""
-        u, mode, bv = self.inner.step(t, measurement)[:3]
-        v = self.v_cmd + self.period * (u - measurement[2]) / self.mass     # section 5.2
-        vmax = self.max_speed
-        if v > vmax:
-            v = vmax
-        elif v < -vmax:
-            v = -vmax
-        self.v_cmd = v
-        if self.delay:
-            q = self._queue
-            q.append(v)
-            v = q.popleft()
-        return Command(u, mode, bv, v)
+        return Command(*self._kernel(t, measurement[0], measurement[1], measurement[2]))
 
     def linear(self, D: np.ndarray, inner_state=None):
         """The speed-mode law as a discrete linear system around a force law.

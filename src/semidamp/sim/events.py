@@ -16,7 +16,7 @@ from scipy.optimize import brentq
 
 from ..control.base import Guard
 
-__all__ = ["find_first_crossing"]
+__all__ = ["find_first_crossing", "may_cross", "guard_checks"]
 
 #: Absolute tolerance on event times [s].
 T_TOL = 1e-15
@@ -61,6 +61,28 @@ def _root(f: Callable[[float], float], a: float, b: float) -> float:
     if fa * fb > 0.0:  # pragma: no cover - guarded by callers
         return b
     return brentq(f, a, b, xtol=T_TOL, rtol=4 * np.finfo(float).eps, maxiter=200)
+
+
+def guard_checks(guards: Sequence[Guard], signs: Sequence[int]) -> list[tuple[float, float, float, float, int]]:
+    """(c_x, c_v, c_0, band, sign) per guard, for :func:`may_cross`."""
+    return [(g.cx, g.cv, g.c0, g.band, s) for g, s in zip(guards, signs)]
+
+
+def may_cross(checks, x0: float, v0: float, a0: float, x1: float, v1: float, a1: float, dt: float) -> bool:
+    """Scalar pre-check of one interval: True unless :func:`find_first_crossing` is sure
+    to find nothing in it (no sign change of any guard and no extremum that the
+    derivative bound lets reach the boundary). Same conditions, on Python floats."""
+    for cx, cv, c0, band, s in checks:
+        h1 = s * (cx * x1 + cv * v1 + c0) + band
+        d1 = s * (cx * v1 + cv * a1)
+        if h1 < 0.0 or (h1 == 0.0 and d1 < 0.0):
+            return True
+        d0 = s * (cx * v0 + cv * a0)
+        if d0 < 0.0 < d1:
+            h0 = s * (cx * x0 + cv * v0 + c0) + band
+            if min(h0, h1) <= 2.0 * max(-d0, d1) * dt:
+                return True
+    return False
 
 
 def find_first_crossing(times: np.ndarray, X: np.ndarray, V: np.ndarray, Acc: np.ndarray,

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from ..control.base import Measurement, PiecewiseController
+from ..control.base import Measurement, law_function
 from .common import GuardSet, RowBuffer, cross, diverged
 from .events import find_first_crossing
 from .linear import expm, spectral_radius2
@@ -36,19 +36,6 @@ class _Region:
 
     def accel(self, x, v, u):
         return (u - self.friction * v - self.ke * x - self.be * v) / self.mass
-
-
-def _law_function(controller):
-    """``(t, x, ẋ, F) -> (F_c, mode, b_v)`` of a controller: the compiled kernel of a
-    piecewise-affine law (:meth:`~semidamp.control.base.PiecewiseController.kernel`, the
-    code its ``step`` runs), else its ``step`` on a :class:`Measurement`."""
-    if isinstance(controller, PiecewiseController) and type(controller).step is PiecewiseController.step:
-        return controller.kernel()
-    step = controller.step
-
-    def f(t, x, v, force):
-        return step(t, Measurement(x, v, force))[:3]
-    return f
 
 
 def _tight(law, add, k, k_stop, T, x, v, ke, be, c, s0, limit, h):
@@ -151,7 +138,7 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
     c00, c01, c02, c10, c11, c12 = reg.c
     n_full = int(t_end / T * (1 + 1e-12))      # periods that end before t_end
     tight = m == 1 and surface_only and not learning.active and sensors.ideal
-    law_fn = _law_function(controller) if tight else None
+    law_fn = law_function(controller, frozen=True) if tight else None
     if signs[0] > 0:
         learning.start(0.0)
     while k < n_periods:

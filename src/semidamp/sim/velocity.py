@@ -23,9 +23,8 @@ import math
 
 import numpy as np
 
-from ..control.base import Measurement
-from .common import GuardSet, cross, diverged
-from .events import find_first_crossing
+from .common import GuardSet, RowBuffer, cross, diverged
+from .events import find_first_crossing, guard_checks, may_cross
 from .result import Event, Segment
 
 __all__ = ["run_velocity", "velocity_pieces"]
@@ -78,14 +77,33 @@ def velocity_pieces(v: float, v_ref: float, lag: float, accel_limit: float, dt: 
     return pieces
 
 
+def _advance(kind: str, x: float, v: float, w: float, dt: float, lag: float) -> tuple[float, float, float]:
+    """(x, ẋ, ẍ) after dt of one piece, on floats (the same closed forms as
+    :func:`closed_form`)."""
+    if kind == "const":
+        return x + v * dt, v, 0.0
+    if kind == "accel":
+        return x + v * dt + 0.5 * w * dt * dt, v + w * dt, w
+    e = math.exp(-dt / lag)
+    gap = v - w
+    v1 = w + gap * e
+    return x + w * dt + gap * lag * (1.0 - e), v1, (w - v1) / lag
+
+
+def _accel(kind: str, v: float, w: float, lag: float) -> float:
+    return 0.0 if kind == "const" else (w if kind == "accel" else (w - v) / lag)
+
+
 def run_velocity(scenario, speed, contact, learning, sensors) -> tuple[list[Segment], list[Event], bool, str]:
     """Simulate the speed-mode loop; returns segments, events, success and message.
 
     ``speed`` is the :class:`~semidamp.control.speed.SpeedMode` (reset to the initial
-    velocity) that turns the force law into the velocity reference.
+    velocity) that turns the force law into the velocity reference. Each piece is
+    propagated on floats and checked for a possible crossing (:func:`may_cross`); only
+    then is the crossing located on the exact solution.
     """
     sim, T, act = scenario.sim, scenario.controller.period, scenario.actuator
-    t_end, limit = sim.duration, sim.divergence_limit
+    t_end, limit, lag = sim.duration, sim.divergence_limit, act.lag
     x, v = scenario.initial.position, scenario.initial.velocity
     gs = GuardSet.build(contact.guards(), ())
     guards, signs = gs.guards, gs.initial_signs(x, v)
@@ -93,82 +111,98 @@ def run_velocity(scenario, speed, contact, learning, sensors) -> tuple[list[Segm
         learning.start(0.0)
     segments: list[Segment] = []
     events: list[Event] = []
-    rows: list[tuple] = []                      # (t, x, v, w, mode, b_v, F_c)
-    seg_A = [None]
-    seg_kind = ["const"]
+    rows = RowBuffer(7)                         # (t, x, v, w, mode, b_v, F_c)
+    add = rows.append
+    seg_kind = [None]
     u = mode = bv = 0.0
+    ideal, learns, law = sensors.ideal, learning.active, speed.kernel()
+    follows = lag == 0.0 and not math.isfinite(act.accel_limit)
+    kinds = {"const": _CONST, "accel": _ACCEL, "lag": _lag(lag) if lag > 0 else None}
+
+    def region():
+        ke, be = contact.piece(gs.split(signs)[0])
+        return ke, be, guard_checks(guards, signs)
 
     def close(sgn=None):
-        if not rows:
+        if not len(rows):
             return
         sgn = signs if sgn is None else sgn
-        a = np.array(rows, dtype=float).reshape(-1, 7)
+        a = rows.array()
         ke, be = contact.piece(gs.split(sgn)[0])
-        segments.append(Segment(t=a[:, 0].copy(), z=a[:, 1:4].copy(), ke=ke, be=be, contact=sgn[0] > 0,
-                                A=seg_A[0], law=None, mode=a[:, 4].astype(int), damping=a[:, 5].copy(),
-                                command=a[:, 6].copy(), propagator=closed_form(seg_kind[0], act.lag)))
+        segments.append(Segment(t=a[:, 0], z=a[:, 1:4], ke=ke, be=be, contact=sgn[0] > 0,
+                                A=kinds[seg_kind[0]], law=None, mode=a[:, 4].astype(int), damping=a[:, 5],
+                                command=a[:, 6], propagator=closed_form(seg_kind[0], lag)))
 
-    def add(t, x, v, w, A, kind):
-        if seg_A[0] is not None and A is not seg_A[0] and not np.array_equal(A, seg_A[0]):
-            # the dynamics change: end the segment here and start a new one at this point
-            rows.append((t, x, v, rows[-1][3] if rows else w, mode, bv, u))
-            close()
-            rows.clear()
-        seg_A[0] = A
-        seg_kind[0] = kind
-        rows.append((t, x, v, w, mode, bv, u))
+    def new_segment():
+        nonlocal rows, add
+        rows = RowBuffer(7)
+        add = rows.append
 
+    ke, be, checks = region()
     n_periods = math.ceil(t_end / T - 1e-9)
     for k in range(n_periods):
         t = k * T
         t_next = min((k + 1) * T, t_end)
-        ke, be = contact.piece(gs.split(signs)[0])
         F_true = ke * x + be * v
-        xm, vm, Fm = (x, v, F_true) if sensors.ideal else sensors.read(t, x, v, F_true, T)
-        learning.observe(t, xm, vm, Fm, signs[0] > 0)
-        u, mode, bv, v_ref = speed.step(t, Measurement(xm, vm, Fm))   # section 5.2
-        if act.lag == 0.0 and not math.isfinite(act.accel_limit):
+        xm, vm, Fm = (x, v, F_true) if ideal else sensors.read(t, x, v, F_true, T)
+        if learns:
+            learning.observe(t, xm, vm, Fm, signs[0] > 0)
+        u, mode, bv, v_ref = law(t, xm, vm, Fm)                 # section 5.2
+        if follows:
             v = v_ref                                          # follows exactly: the velocity jumps
+        pieces = (("const", _CONST, 0.0, t_next - t),) if follows else \
+            velocity_pieces(v, v_ref, lag, act.accel_limit, t_next - t)
         tc = t
-        for kind, A, w, d in velocity_pieces(v, v_ref, act.lag, act.accel_limit, t_next - t):
+        for kind, A, w, d in pieces:
             t1 = tc + d
-            add(tc, x, v, w, A, kind)
-            prop = closed_form(kind, act.lag)
+            if seg_kind[0] is not None and kind != seg_kind[0]:
+                # the dynamics change: end the segment here and start a new one at this point
+                add((tc, x, v, rows.last()[3] if len(rows) else w, mode, bv, u))
+                close()
+                new_segment()
+            seg_kind[0] = kind
+            add((tc, x, v, w, mode, bv, u))
             while True:
+                x1, v1, a1 = _advance(kind, x, v, w, t1 - tc, lag)
+                if t1 <= tc or not may_cross(checks, x, v, _accel(kind, v, w, lag), x1, v1, a1, t1 - tc):
+                    x, v, tc = x1, v1, t1
+                    break
+                prop = closed_form(kind, lag)
                 z0 = np.array([x, v, w])
-                z1 = prop(z0, t1 - tc)[0]
-                x1, v1 = float(z1[0]), float(z1[1])
-                ta, A_, zz0 = tc, A, z0
 
-                def evaluate(tt, A=A_, z0=zz0, ta=ta, prop=prop):
+                def evaluate(tt, A=A, z0=z0, ta=tc, prop=prop):
                     zz = prop(z0, tt - ta)[0]
                     return zz[0], zz[1], float(A[1] @ zz)
+                z1 = prop(z0, t1 - tc)[0]
                 acc = [float(A[1] @ z0), float(A[1] @ z1)]
-                hit = find_first_crossing(np.array([tc, t1]), np.array([x, x1]), np.array([v, v1]),
-                                          np.array(acc), guards, signs, evaluate) if t1 > tc else None
+                hit = find_first_crossing(np.array([tc, t1]), np.array([x, float(z1[0])]),
+                                          np.array([v, float(z1[1])]), np.array(acc), guards, signs, evaluate)
                 if hit is None:
-                    x, v, tc = x1, v1, t1
+                    x, v, tc = float(z1[0]), float(z1[1]), t1
                     break
                 te, gi = hit
                 ze = prop(z0, te - tc)[0]
                 old = list(signs)
                 xe, ve, fail = cross(guards, gi, signs, te, float(ze[0]), float(ze[1]), events, learning,
                                      sim.max_events)
-                rows.append((te, xe, ve, w, mode, bv, u))
+                add((te, xe, ve, w, mode, bv, u))
                 close(old)
-                rows.clear()
+                new_segment()
                 if fail:
                     return segments, events, False, fail
+                ke, be, checks = region()
                 x, v, tc = xe, ve, te
-                rows.append((tc, x, v, w, mode, bv, u))
+                add((tc, x, v, w, mode, bv, u))
                 if t1 <= tc:
                     break
             if v_ref == v and kind == "accel":
                 v = v_ref                                      # end of the ramp: exactly on target
+        if len(rows.rows) >= RowBuffer.CHUNK:
+            rows.pack()
         if not (math.isfinite(x) and abs(x) <= limit):
-            rows.append((t_next, x, v, w, mode, bv, u))
+            add((t_next, x, v, w, mode, bv, u))
             close()
             return segments, events, False, diverged(t_next, limit)
-    rows.append((t_end, x, v, rows[-1][3] if rows else 0.0, mode, bv, u))
+    add((t_end, x, v, rows.last()[3] if len(rows) else 0.0, mode, bv, u))
     close()
     return segments, events, True, "completed"
