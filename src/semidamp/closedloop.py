@@ -119,7 +119,7 @@ def _discrete_state(law: Law, T: float):
 def sampled_matrix(plant, law: Law, ke: float, be: float, T: float) -> np.ndarray:
     """Closed-loop matrix of the sampled force loop over one period (zero-order hold of
     F_c; b_v frozen at b_v0) on [x, ẋ, ξ]."""
-    from scipy.linalg import expm
+    from .sim.linear import expm
     E = expm(plant.held_input_matrix(ke, be) * T)
     return discrete_closed_loop(E[:2, :2], E[:2, 2:], measurement_matrix(ke, be), _law_rows(law),
                                 _discrete_state(law, T))

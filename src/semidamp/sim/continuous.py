@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.integrate import DOP853, OdeSolution
 
 from ..closedloop import continuous_matrix, region_accel
 from ..control.base import Law, PiecewiseAffine
@@ -117,6 +116,7 @@ def _linear(A, z0, t0, t_end, h, guards, signs, limit):
 
 def _nonlinear(law: Law, plant, ke, be, y0, t0, t_end, hmax, guards, signs, rtol, atol, limit):
     """DOP853 integration of a region with state-dependent damping, with guard location."""
+    from scipy.integrate import DOP853, OdeSolution  # imported where used: import semidamp stays light
     # M ẍ = F_c − b ẋ − F_e with F = F_e = ke x + be ẋ (eq. 1, eq. 9)
     Kx, Kv, B1 = region_accel(plant, law, ke, be)
     offset, inv_m = law.offset, 1.0 / plant.mass

@@ -12,7 +12,6 @@ import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ..control.base import Guard
 
@@ -60,6 +59,7 @@ def _root(f: Callable[[float], float], a: float, b: float) -> float:
         return b
     if fa * fb > 0.0:  # pragma: no cover - guarded by callers
         return b
+    from scipy.optimize import brentq  # imported where used: import semidamp stays light
     return brentq(f, a, b, xtol=T_TOL, rtol=4 * np.finfo(float).eps, maxiter=200)
 
 

@@ -11,9 +11,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg import expm
 
 __all__ = ["power_orbit", "spectral_radius2", "expm"]
+
+
+def expm(A: np.ndarray) -> np.ndarray:
+    """``scipy.linalg.expm`` (imported on first use, so ``import semidamp`` stays light)."""
+    from scipy.linalg import expm as _expm
+    return _expm(A)
 
 
 def spectral_radius2(A: np.ndarray) -> float:
