@@ -1,4 +1,5 @@
-"""Pieces shared by every loop: guard sets, event records and the crossing handler."""
+"""Pieces shared by every loop: guard sets, event records, the divergence message and
+the sample buffer (the event engine itself is :mod:`semidamp.sim.engine`)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import numpy as np
 from ..control.base import SURFACE, Guard
 from .result import Event
 
-__all__ = ["GuardSet", "snap", "event_record", "cross", "diverged", "RowBuffer"]
+__all__ = ["GuardSet", "snap", "event_record", "diverged", "RowBuffer"]
 
 
 @dataclass
@@ -83,23 +84,6 @@ def event_record(guard: Guard, new_sign: int, t: float, x: float, xdot: float, r
     else:
         kind = f"{guard.name}{'+' if new_sign > 0 else '-'}"
     return Event(t=t, kind=kind, x=x, xdot=xdot, residual=residual)
-
-
-def cross(guards, gi: int, signs: list, te: float, xe: float, xdot_e: float, events: list,
-          learning, max_events: int) -> tuple[float, float, str | None]:
-    """Handle a located crossing of ``guards[gi]`` at ``te``: snap the state onto the
-    guard, flip its sign, record the :class:`Event`, start the learner's clock at a
-    contact. Returns the snapped state and a failure message when ``max_events`` is hit."""
-    g = guards[gi]
-    residual = g.value(xe, xdot_e)
-    xs, vs = snap(g, xe, xdot_e)
-    signs[gi] = -signs[gi]
-    events.append(event_record(g, signs[gi], te, xs, vs, residual))
-    if events[-1].kind == "contact":
-        learning.start(te)
-    if len(events) >= max_events:
-        return xs, vs, f"stopped after {len(events)} events at t={te:.6g} s (sim.max_events)"
-    return xs, vs, None
 
 
 def diverged(t: float, limit: float) -> str:

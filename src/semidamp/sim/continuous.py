@@ -16,8 +16,8 @@ import numpy as np
 
 from ..closedloop import continuous_matrix, region_accel
 from ..control.base import Law, PiecewiseAffine
-from .common import GuardSet, cross, diverged
-from .events import find_first_crossing
+from .common import diverged
+from .engine import Switching
 from .linear import expm, power_orbit, spectral_radius2
 from .result import Event, Segment
 
@@ -55,7 +55,7 @@ def _orbit(P: np.ndarray, PK: np.ndarray, z: np.ndarray, n: int) -> np.ndarray:
     return Z[: n + 1]
 
 
-def _linear(A, z0, t0, t_end, h, guards, signs, limit):
+def _linear(A, z0, t0, t_end, h, sw):
     """Exact solution of ż = A z from t0 until t_end or the first guard crossing."""
     phi = expm(A * h)
     P = np.empty((ANCHOR, len(z0), len(z0)))
@@ -81,7 +81,7 @@ def _linear(A, z0, t0, t_end, h, guards, signs, limit):
             tcs = np.append(tcs, t_end)
         elif n == nfull:
             tcs[-1] = t_end
-        bad = ~np.isfinite(Zc[:, :2]).all(axis=1) | (np.abs(Zc[:, 0]) > limit)
+        bad = ~np.isfinite(Zc[:, :2]).all(axis=1) | (np.abs(Zc[:, 0]) > sw.limit)
         nb = int(np.argmax(bad)) if bad.any() else None
         Acc = Zc @ A[1]
         grid_t, grid_z = tcs, Zc
@@ -92,8 +92,7 @@ def _linear(A, z0, t0, t_end, h, guards, signs, limit):
             return zz[0], zz[1], float(A[1] @ zz)
 
         stop = nb if nb is not None else len(tcs)
-        hit = find_first_crossing(tcs[:stop], Zc[:stop, 0], Zc[:stop, 1], Acc[:stop], guards, signs, evaluate) \
-            if stop > 1 else None
+        hit = sw.locate(tcs[:stop], Zc[:stop, 0], Zc[:stop, 1], Acc[:stop], evaluate) if stop > 1 else None
         if hit is not None:
             te, gi = hit
             j = min(max(int(np.searchsorted(tcs, te, side="right")) - 1, 0), len(tcs) - 1)
@@ -106,7 +105,7 @@ def _linear(A, z0, t0, t_end, h, guards, signs, limit):
         if nb is not None:
             ts.append(tcs[1:nb + 1])
             zs.append(Zc[1:nb + 1])
-            return np.concatenate(ts), np.vstack(zs), None, diverged(tcs[nb], limit)
+            return np.concatenate(ts), np.vstack(zs), None, diverged(float(tcs[nb]), sw.limit)
         ts.append(tcs[1:])
         zs.append(Zc[1:])
         tc, z = float(tcs[-1]), Zc[-1]
@@ -114,7 +113,7 @@ def _linear(A, z0, t0, t_end, h, guards, signs, limit):
             return np.concatenate(ts), np.vstack(zs), None, None
 
 
-def _nonlinear(law: Law, plant, ke, be, y0, t0, t_end, hmax, guards, signs, rtol, atol, limit):
+def _nonlinear(law: Law, plant, ke, be, y0, t0, t_end, hmax, sw, rtol, atol):
     """DOP853 integration of a region with state-dependent damping, with guard location."""
     from scipy.integrate import DOP853, OdeSolution  # imported where used: import semidamp stays light
     # M ẍ = F_c − b ẋ − F_e with F = F_e = ke x + be ẋ (eq. 1, eq. 9)
@@ -145,7 +144,7 @@ def _nonlinear(law: Law, plant, ke, be, y0, t0, t_end, hmax, guards, signs, rtol
         a1 = rhs(t1, solver.y)[1]
         dense = solver.dense_output()
         candidate = False
-        for g, s in zip(guards, signs):
+        for g, s in zip(sw.guards, sw.signs):
             h1 = s * (g.cx * x1 + g.cv * v1 + g.c0) + g.band
             d0 = s * (g.cx * v0 + g.cv * a0)
             d1 = s * (g.cx * v1 + g.cv * a1)
@@ -156,15 +155,15 @@ def _nonlinear(law: Law, plant, ke, be, y0, t0, t_end, hmax, guards, signs, rtol
             def evaluate(t, dense=dense):
                 y = dense(t)
                 return y[0], y[1], rhs(t, y)[1]
-            hit = find_first_crossing(np.array([ts[-1], t1]), np.array([x0, x1]), np.array([v0, v1]),
-                                      np.array([a0, a1]), guards, signs, evaluate)
+            hit = sw.locate(np.array([ts[-1], t1]), np.array([x0, x1]), np.array([v0, v1]),
+                            np.array([a0, a1]), evaluate)
         interps.append(dense)
         if hit is not None:
             ts.append(hit[0])
             break
         ts.append(t1)
-        if not (math.isfinite(x1) and abs(x1) <= limit):
-            message = diverged(t1, limit)
+        message = sw.diverged(t1, x1)
+        if message:
             break
         x0, v0, a0 = x1, v1, a1
     sol = OdeSolution(np.array(ts), interps) if interps else None
@@ -191,31 +190,23 @@ def run_continuous(scenario, controller, contact, plant, learning, noise) -> tup
     sim = scenario.sim
     t, t_end = 0.0, sim.duration
     x, v = scenario.initial.position, scenario.initial.velocity
-    gs = GuardSet.build(contact.guards(), controller.guards())
-    signs = gs.initial_signs(x, v)
+    sw = Switching(contact, controller.guards(), x, v, learning, sim.max_events, sim.divergence_limit)
     segments: list[Segment] = []
-    events: list[Event] = []
-    success, message = True, "completed"
-    stuck = 0
     xi = None
 
     def learn(t, x, v):
-        nonlocal gs, signs
-        ke, be = contact.piece(gs.split(signs)[0])
+        ke, be = sw.piece()
         learning.sample(t, x, v, ke * x + be * v + noise())
-        new = GuardSet.build(contact.guards(), controller.guards())
-        signs = new.carry_signs(gs, signs, x, v)
-        gs = new
+        sw.regroup(controller.guards(), x, v)
 
-    if learning.active and signs[0] > 0:   # starts in contact
+    if learning.active and sw.in_contact:   # starts in contact
         learning.start(t)
         learn(t, x, v)
     while True:
         t_stop = min(learning.next, t_end)
-        csigns, ksigns = gs.split(signs)
-        law = controller.law(ksigns)
-        ke, be = contact.piece(csigns)
-        in_contact = signs[0] > 0
+        law = controller.law(sw.controller_signs())
+        ke, be = sw.piece()
+        in_contact = sw.in_contact
         if law.linear:
             A = continuous_matrix(plant, law, ke, be, t)
             n_xi = 0 if law.state is None else law.state.size
@@ -224,42 +215,35 @@ def run_continuous(scenario, controller, contact, plant, learning, noise) -> tup
             z0 = np.zeros(A.shape[0])
             z0[0], z0[1], z0[2:2 + n_xi], z0[2 + n_xi] = x, v, xi, 1.0
             h = _grid_step(_rate(A, 2 + n_xi), sim.output_step)
-            grid, Z, hit, fail = _linear(A, z0, t, t_stop, h, gs.guards, signs, sim.divergence_limit)
+            grid, Z, hit, fail = _linear(A, z0, t, t_stop, h, sw)
             xi = Z[-1, 2:2 + n_xi].copy()
             seg = Segment(t=grid, z=Z, ke=ke, be=be, contact=in_contact, A=A, law=law)
         else:
             kx, kv, b1 = region_accel(plant, law, ke, be)
             rho = math.sqrt(abs(kx) / plant.mass) + abs(kv - b1 * x) / plant.mass
             h = _grid_step(rho, sim.output_step)
-            grid, Z, sol, hit, fail = _nonlinear(law, plant, ke, be, (x, v), t, t_stop, h,
-                                                 gs.guards, signs, sim.rtol, sim.atol, sim.divergence_limit)
+            grid, Z, sol, hit, fail = _nonlinear(law, plant, ke, be, (x, v), t, t_stop, h, sw, sim.rtol, sim.atol)
             seg = Segment(t=grid, z=Z[:, :2], ke=ke, be=be, contact=in_contact, sol=sol, law=law)
         segments.append(seg)
         if fail:
-            return segments, events, False, fail
+            return segments, sw.events, False, fail
         if hit is None:
             t, x, v = float(grid[-1]), float(Z[-1, 0]), float(Z[-1, 1])
             if t >= t_end:
                 break
-            if signs[0] > 0:                     # an estimator sample in contact
+            if sw.in_contact:                    # an estimator sample in contact
                 learn(t, x, v)
             else:
                 learning.tick(t)
             continue
         te, gi = hit
-        signs = list(signs)
-        xe, ve, fail = cross(gs.guards, gi, signs, te, float(Z[-1, 0]), float(Z[-1, 1]), events, learning,
-                             sim.max_events)
+        xe, ve, fail = sw.cross(gi, te, float(Z[-1, 0]), float(Z[-1, 1]), t)
         seg.z[-1, 0], seg.z[-1, 1] = xe, ve      # both limits of the event lie on the guard
         if fail:
-            return segments, events, False, fail
-        stuck = stuck + 1 if te <= t else 0
-        if stuck > 3:
-            return segments, events, False, (f"chattering on guard '{gs.guards[gi].name}' at t={te:.6g} s "
-                                             "(sliding motion along a switching surface is not supported)")
+            return segments, sw.events, False, fail
         t, x, v = te, xe, ve
         if t >= t_end:
             break
-        if events[-1].kind == "contact" and learning.active and learning.due(te):
+        if sw.events[-1].kind == "contact" and learning.active and learning.due(te):
             learn(te, xe, ve)                    # the first sample is the touch itself
-    return segments, events, success, message
+    return segments, sw.events, True, "completed"

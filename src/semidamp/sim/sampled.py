@@ -14,8 +14,8 @@ import math
 import numpy as np
 
 from ..control.base import Measurement, law_function
-from .common import GuardSet, RowBuffer, cross, diverged
-from .events import find_first_crossing
+from .common import RowBuffer
+from .engine import Switching
 from .linear import expm, spectral_radius2
 from .result import Event, Segment
 
@@ -73,9 +73,8 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
     sim, T = scenario.sim, scenario.controller.period
     t_end, limit = sim.duration, sim.divergence_limit
     x, v = scenario.initial.position, scenario.initial.velocity
-    gs = GuardSet.build(contact.guards(), ())
-    guards = gs.guards
-    signs = gs.initial_signs(x, v)
+    sw = Switching(contact, (), x, v, learning, sim.max_events, limit)
+    guards, signs = sw.guards, sw.signs
 
     # sub-step: at most a quarter of the fastest time scale of any region (the output
     # grid of a sampled run is the samples, the events and these sub-steps)
@@ -93,7 +92,6 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
         return r
 
     segments: list[Segment] = []
-    events: list[Event] = []
     reg = region_for(signs)
     rows = RowBuffer(6)             # (t, x, ẋ, u, mode, b_v) of the open segment
     u, mode, bv = 0.0, 0, 0.0
@@ -106,31 +104,13 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
 
     add = rows.append
 
-    def checks():
-        return [(g.cx, g.cv, g.c0, g.band, s) for g, s in zip(guards, signs)]
+    def crosses(x0, v0, x1, v1, dt):
+        """Scalar pre-check of one interval (:meth:`Switching.may_cross`)."""
+        return sw.may_cross(x0, v0, reg.accel(x0, v0, u), x1, v1, reg.accel(x1, v1, u), dt)
 
-    def crosses(x0, v0, x1, v1, h=h):
-        """Scalar pre-check: a sign change, or an extremum of g that may reach across
-        (same derivative bound as :func:`~semidamp.sim.events.find_first_crossing`)."""
-        for cx, cv, c0, band, s in gchecks:
-            if s * (cx * x1 + cv * v1 + c0) + band <= 0.0:
-                return True
-            if cv == 0.0:
-                d0, d1 = s * cx * v0, s * cx * v1
-            else:
-                d0 = s * (cx * v0 + cv * reg.accel(x0, v0, u))
-                d1 = s * (cx * v1 + cv * reg.accel(x1, v1, u))
-            # a dip can only reach the boundary if the derivative bound allows it
-            if d0 < 0.0 < d1 and min(s * (cx * x0 + cv * v0 + c0), s * (cx * x1 + cv * v1 + c0)) + band \
-                    <= 2.0 * h * max(-d0, d1):
-                return True
-        return False
-
-    gchecks = checks()
     surface_only = len(guards) == 1
     s0 = signs[0]
     n_periods = math.ceil(t_end / T - 1e-9)
-    message, success = "completed", True
     k, resample = 0, False
     step = controller.step
     full_period = T * (1 - 1e-12)
@@ -180,7 +160,7 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
                     if s0 * x1 <= 0.0 or (s0 * v < 0.0 < s0 * v1
                                           and min(s0 * x, s0 * x1) <= 2.0 * h * max(-s0 * v, s0 * v1)):
                         break
-                elif crosses(x, v, x1, v1):
+                elif crosses(x, v, x1, v1, h):
                     break
                 x, v = x1, v1
                 i += 1
@@ -196,15 +176,14 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
             z1 = expm(reg.A * (t1 - tc)) @ z0
             x1, v1 = float(z1[0]), float(z1[1])
             hit = None
-            if crosses(x, v, x1, v1):
+            if crosses(x, v, x1, v1, t1 - tc):
                 A, ta = reg.A, tc
 
                 def evaluate(tt, A=A, z0=z0, ta=ta):
                     zz = expm(A * (tt - ta)) @ z0
                     return zz[0], zz[1], float(A[1] @ zz)
-                hit = find_first_crossing(np.array([tc, t1]), np.array([x, x1]), np.array([v, v1]),
-                                          np.array([reg.accel(x, v, u), reg.accel(x1, v1, u)]),
-                                          guards, signs, evaluate)
+                hit = sw.locate(np.array([tc, t1]), np.array([x, x1]), np.array([v, v1]),
+                                np.array([reg.accel(x, v, u), reg.accel(x1, v1, u)]), evaluate)
             if hit is None:
                 x, v, tc = x1, v1, t1
                 i += 1
@@ -215,15 +194,13 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
             ze = expm(reg.A * (te - tc)) @ z0
             was_contact = signs[0] > 0
             # both limits of the event lie on the guard
-            xe, ve, fail = cross(guards, gi, signs, te, float(ze[0]), float(ze[1]), events, learning,
-                                 sim.max_events)
+            xe, ve, fail = sw.cross(gi, te, float(ze[0]), float(ze[1]), tc)
             if te > tc:
                 add((te, xe, ve, u, mode, bv))
             close_segment(was_contact)
             if fail:
-                return segments, events, False, fail
+                return segments, sw.events, False, fail
             reg = region_for(signs)
-            gchecks = checks()
             s0 = signs[0]
             ke, be = reg.ke, reg.be
             c00, c01, c02, c10, c11, c12 = reg.c
@@ -239,12 +216,13 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
             i = max(i, int((te - t) / h))
         if resample:
             continue
-        if not (math.isfinite(x) and abs(x) <= limit):
+        fail = sw.diverged(t_next, x)
+        if fail:
             add((t_next, x, v, u, mode, bv))
             close_segment()
-            return segments, events, False, diverged(t_next, limit)
+            return segments, sw.events, False, fail
         k += 1
     t = t_end
     add((t, x, v, u, mode, bv))
     close_segment()
-    return segments, events, success, message
+    return segments, sw.events, True, "completed"

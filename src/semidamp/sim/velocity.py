@@ -23,8 +23,8 @@ import math
 
 import numpy as np
 
-from .common import GuardSet, RowBuffer, cross, diverged
-from .events import find_first_crossing, guard_checks, may_cross
+from .common import RowBuffer
+from .engine import Switching
 from .result import Event, Segment
 
 __all__ = ["run_velocity", "velocity_pieces"]
@@ -105,12 +105,11 @@ def run_velocity(scenario, speed, contact, learning, sensors) -> tuple[list[Segm
     sim, T, act = scenario.sim, scenario.controller.period, scenario.actuator
     t_end, limit, lag = sim.duration, sim.divergence_limit, act.lag
     x, v = scenario.initial.position, scenario.initial.velocity
-    gs = GuardSet.build(contact.guards(), ())
-    guards, signs = gs.guards, gs.initial_signs(x, v)
+    sw = Switching(contact, (), x, v, learning, sim.max_events, limit)
+    signs = sw.signs
     if signs[0] > 0:
         learning.start(0.0)
     segments: list[Segment] = []
-    events: list[Event] = []
     rows = RowBuffer(7)                         # (t, x, v, w, mode, b_v, F_c)
     add = rows.append
     seg_kind = [None]
@@ -119,16 +118,12 @@ def run_velocity(scenario, speed, contact, learning, sensors) -> tuple[list[Segm
     follows = lag == 0.0 and not math.isfinite(act.accel_limit)
     kinds = {"const": _CONST, "accel": _ACCEL, "lag": _lag(lag) if lag > 0 else None}
 
-    def region():
-        ke, be = contact.piece(gs.split(signs)[0])
-        return ke, be, guard_checks(guards, signs)
-
     def close(sgn=None):
         if not len(rows):
             return
         sgn = signs if sgn is None else sgn
         a = rows.array()
-        ke, be = contact.piece(gs.split(sgn)[0])
+        ke, be = sw.piece(sgn)
         segments.append(Segment(t=a[:, 0], z=a[:, 1:4], ke=ke, be=be, contact=sgn[0] > 0,
                                 A=kinds[seg_kind[0]], law=None, mode=a[:, 4].astype(int), damping=a[:, 5],
                                 command=a[:, 6], propagator=closed_form(seg_kind[0], lag)))
@@ -138,7 +133,7 @@ def run_velocity(scenario, speed, contact, learning, sensors) -> tuple[list[Segm
         rows = RowBuffer(7)
         add = rows.append
 
-    ke, be, checks = region()
+    ke, be = sw.piece()
     n_periods = math.ceil(t_end / T - 1e-9)
     for k in range(n_periods):
         t = k * T
@@ -164,7 +159,7 @@ def run_velocity(scenario, speed, contact, learning, sensors) -> tuple[list[Segm
             add((tc, x, v, w, mode, bv, u))
             while True:
                 x1, v1, a1 = _advance(kind, x, v, w, t1 - tc, lag)
-                if t1 <= tc or not may_cross(checks, x, v, _accel(kind, v, w, lag), x1, v1, a1, t1 - tc):
+                if t1 <= tc or not sw.may_cross(x, v, _accel(kind, v, w, lag), x1, v1, a1, t1 - tc):
                     x, v, tc = x1, v1, t1
                     break
                 prop = closed_form(kind, lag)
@@ -175,22 +170,21 @@ def run_velocity(scenario, speed, contact, learning, sensors) -> tuple[list[Segm
                     return zz[0], zz[1], float(A[1] @ zz)
                 z1 = prop(z0, t1 - tc)[0]
                 acc = [float(A[1] @ z0), float(A[1] @ z1)]
-                hit = find_first_crossing(np.array([tc, t1]), np.array([x, float(z1[0])]),
-                                          np.array([v, float(z1[1])]), np.array(acc), guards, signs, evaluate)
+                hit = sw.locate(np.array([tc, t1]), np.array([x, float(z1[0])]), np.array([v, float(z1[1])]),
+                                np.array(acc), evaluate)
                 if hit is None:
                     x, v, tc = float(z1[0]), float(z1[1]), t1
                     break
                 te, gi = hit
                 ze = prop(z0, te - tc)[0]
                 old = list(signs)
-                xe, ve, fail = cross(guards, gi, signs, te, float(ze[0]), float(ze[1]), events, learning,
-                                     sim.max_events)
+                xe, ve, fail = sw.cross(gi, te, float(ze[0]), float(ze[1]), tc)
                 add((te, xe, ve, w, mode, bv, u))
                 close(old)
                 new_segment()
                 if fail:
-                    return segments, events, False, fail
-                ke, be, checks = region()
+                    return segments, sw.events, False, fail
+                ke, be = sw.piece()
                 x, v, tc = xe, ve, te
                 add((tc, x, v, w, mode, bv, u))
                 if t1 <= tc:
@@ -199,10 +193,11 @@ def run_velocity(scenario, speed, contact, learning, sensors) -> tuple[list[Segm
                 v = v_ref                                      # end of the ramp: exactly on target
         if len(rows.rows) >= RowBuffer.CHUNK:
             rows.pack()
-        if not (math.isfinite(x) and abs(x) <= limit):
+        fail = sw.diverged(t_next, x)
+        if fail:
             add((t_next, x, v, w, mode, bv, u))
             close()
-            return segments, events, False, diverged(t_next, limit)
+            return segments, sw.events, False, fail
     add((t_end, x, v, rows.last()[3] if len(rows) else 0.0, mode, bv, u))
     close()
-    return segments, events, True, "completed"
+    return segments, sw.events, True, "completed"
