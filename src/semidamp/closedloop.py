@@ -26,7 +26,7 @@ import numpy as np
 from .control.base import Law
 
 __all__ = ["measurement_matrix", "shift_polynomial", "continuous_matrix", "region_accel",
-           "sampled_matrix", "velocity_plant", "speed_matrix", "discrete_closed_loop"]
+           "sampled_matrix", "velocity_plant", "delay_line", "speed_matrix", "discrete_closed_loop"]
 
 
 def measurement_matrix(ke: float, be: float) -> np.ndarray:
@@ -133,11 +133,31 @@ def velocity_plant(lag: float, T: float) -> tuple[np.ndarray, np.ndarray]:
     return np.array([[1.0, phi], [0.0, a]]), np.array([[T - phi], [1.0 - a]])
 
 
-def speed_matrix(speed, law: Law, ke: float, be: float, lag: float) -> np.ndarray:
+def delay_line(A, B, C, D, d: int):
+    """A discrete system (A, B, C, D) followed by a delay of d samples: its output enters
+    a shift register q₁…q_d and the delayed output is q_d. Returns the (A, B, C, D) of
+    the series, on [ξ, q₁…q_d]."""
+    if d == 0:
+        return A, B, C, D
+    n, m = A.shape[0], B.shape[1]
+    A2 = np.zeros((n + d, n + d))
+    B2 = np.zeros((n + d, m))
+    A2[:n, :n], B2[:n] = A, B
+    A2[n, :n], B2[n] = C[0], D[0]             # q₁ ← output
+    for i in range(1, d):
+        A2[n + i, n + i - 1] = 1.0            # q_{i+1} ← q_i
+    C2 = np.zeros((1, n + d))
+    C2[0, n + d - 1] = 1.0                    # the oldest
+    return A2, B2, C2, np.zeros((1, m))
+
+
+def speed_matrix(speed, law: Law, ke: float, be: float, lag: float, delay: int = 0) -> np.ndarray:
     """Closed-loop matrix of the speed-mode loop (section 5.2) over one period, on
-    [x, ẋ, speed-mode state, ξ]: ``speed`` is the :class:`~semidamp.control.speed.SpeedMode`
-    wrapping the force law ``law`` (saturation and acceleration limits left out)."""
+    [x, ẋ, speed-mode state, ξ, q₁…q_d]: ``speed`` is the
+    :class:`~semidamp.control.speed.SpeedMode` wrapping the force law ``law``; the robot
+    delays the reference by ``delay`` periods and follows it through the lag τ
+    (saturation and acceleration limits left out)."""
     T = speed.period
     Phi, Gamma = velocity_plant(lag, T)
-    A, B, C, D = speed.linear(_law_rows(law), _discrete_state(law, T))
+    A, B, C, D = delay_line(*speed.linear(_law_rows(law), _discrete_state(law, T)), delay)
     return discrete_closed_loop(Phi, Gamma, measurement_matrix(ke, be), D, (A, B, C))

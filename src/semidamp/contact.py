@@ -1,7 +1,7 @@
 """Contact models. The surface is at x = 0; x > 0 is penetration.
 
 :class:`KelvinVoigt` is eq. (2). Contact models expose their switching surfaces as
-affine :class:`~semidamp.control.base.Guard` objects and, for each region, the
+affine :class:`~semidamp.guards.Guard` objects and, for each region, the
 force as ``F_e = k x + b ẋ`` so that the simulator can solve each region exactly.
 """
 
@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
-from .control.base import SURFACE, Guard
+from .guards import SURFACE, Guard
 from .params import EnvironmentParams
 
 __all__ = ["ContactModel", "KelvinVoigt", "SURFACE", "make_contact"]

@@ -92,7 +92,7 @@ def mode_matrices(scn, contact: bool, bv: float = 0.0, controller=None) -> tuple
     plant = make_plant(scn.plant)
     if act.mode == "velocity":
         speed = controller if isinstance(controller, SpeedMode) else make_speed_mode(scn, _controller(scn, controller))
-        return "discrete", speed_matrix(speed, law, ke, be, act.lag)
+        return "discrete", speed_matrix(speed, law, ke, be, act.lag, act.delay)
     if T == 0:
         n = 2 + (0 if law.state is None else law.state.size)
         return "continuous", continuous_matrix(plant, law, ke, be, 0.0)[:n, :n]

@@ -36,7 +36,6 @@ def make_controller(scenario: Scenario, *, stiffness: float | None = None) -> Hy
 
 def make_speed_mode(scenario: Scenario, controller) -> SpeedMode:
     """The speed mode of a scenario (section 5.2) around a force ``controller``:
-    M = ``controller.mass``, T = ``controller.period``, ``actuator.max_speed`` and
-    ``actuator.delay``."""
-    c, act = scenario.controller, scenario.actuator
-    return SpeedMode(controller, c.mass, c.period, max_speed=act.max_speed, delay=act.delay)
+    M = ``controller.mass``, T = ``controller.period``, ``actuator.max_speed``."""
+    c = scenario.controller
+    return SpeedMode(controller, c.mass, c.period, max_speed=scenario.actuator.max_speed)

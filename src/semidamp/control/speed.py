@@ -5,15 +5,16 @@ period k the force law gives F_c,k, and the admittance
 
     v_cmd,k = v_cmd,k−1 + T (F_c,k − F_k) / M          (section 5.2: ẍ = (F_c − F_e)/M)
 
-integrates it into a velocity, saturated at ``max_speed`` and delayed by ``delay``
-periods. This object is the one home of that law: the simulator's speed-mode loop, the
-stability analysis (:meth:`SpeedMode.linear`) and a robot loop all use it.
+integrates it into a velocity, saturated at ``max_speed``. This object is the one home
+of that law, and it is what runs on the robot's PC: the simulator's speed-mode loop,
+the stability analysis (:meth:`SpeedMode.linear`) and a robot loop all use it. The
+robot's own command delay, lag and acceleration limit are the plant's (see
+:mod:`semidamp.sim.velocity` and :func:`semidamp.closedloop.speed_matrix`).
 """
 
 from __future__ import annotations
 
 import math
-from collections import deque
 
 import numpy as np
 
@@ -35,35 +36,27 @@ class SpeedMode:
         Control period T [s], > 0.
     max_speed : float
         Saturation of |v_cmd| [m/s]; ``inf`` for none.
-    delay : int
-        Command delay [periods], >= 0.
     """
 
-    def __init__(self, inner, mass: float, period: float, *, max_speed: float = math.inf,
-                 delay: int = 0) -> None:
+    def __init__(self, inner, mass: float, period: float, *, max_speed: float = math.inf) -> None:
         if not (mass > 0 and math.isfinite(mass)):
             raise ValueError(f"mass={mass!r}: must be positive and finite")
         if not (period > 0 and math.isfinite(period)):
             raise ValueError(f"period={period!r}: must be positive and finite")
         if not max_speed > 0:
             raise ValueError(f"max_speed={max_speed!r}: must be > 0")
-        if isinstance(delay, bool) or not isinstance(delay, int) or delay < 0:
-            raise ValueError(f"delay={delay!r}: must be a non-negative integer")
         self.inner, self.mass, self.period = inner, float(mass), float(period)
-        self.max_speed, self.delay = float(max_speed), delay
+        self.max_speed = float(max_speed)
         self._gain = self.period / self.mass
-        self._queue: deque = deque()
         self.v_cmd = 0.0
         self.reset()
         self._kernel = self.kernel()
 
     def reset(self, velocity: float = 0.0) -> None:
-        """Start with v_cmd = ``velocity`` [m/s] (the robot's current speed) and the
-        delay line full of it; resets the inner controller too."""
+        """Start with v_cmd = ``velocity`` [m/s] (the robot's current speed); resets the
+        inner controller too."""
         self.inner.reset()
         self.v_cmd = float(velocity)
-        self._queue.clear()
-        self._queue.extend([self.v_cmd] * self.delay)
 
     def set_stiffness(self, stiffness: float) -> None:
         """Pass a (learned) stiffness k [N/m] to the inner force law (x_fd = F_d/k)."""
@@ -73,7 +66,7 @@ class SpeedMode:
         """``f(t, x, ẋ, F) -> (F_c [N], mode, b_v [N·s/m], v_r [m/s])`` on floats: one step
         of the speed mode (what :meth:`step` runs); it follows changes of the inner law."""
         law = law_function(self.inner)
-        T, M, vmax, delay, q = self.period, self.mass, self.max_speed, self.delay, self._queue
+        T, M, vmax = self.period, self.mass, self.max_speed
 
         def f(t, x, xdot, force):
             u, mode, bv = law(t, x, xdot, force)
@@ -83,15 +76,12 @@ class SpeedMode:
             elif v < -vmax:
                 v = -vmax
             self.v_cmd = v
-            if delay:
-                q.append(v)
-                v = q.popleft()
             return u, mode, bv, v
         return f
 
     def step(self, t: float, measurement: Measurement) -> Command:
-        """F_c from the inner law, then v_cmd,k = v_cmd,k−1 + T (F_c − F)/M, saturated,
-        delayed; returns the command with ``velocity`` = the reference sent now [m/s]."""
+        """F_c from the inner law, then v_cmd,k = v_cmd,k−1 + T (F_c − F)/M, saturated;
+        returns the command with ``velocity`` = v_cmd,k, the reference sent now [m/s]."""
         return Command(*self._kernel(t, measurement[0], measurement[1], measurement[2]))
 
     def linear(self, D: np.ndarray, inner_state=None):
@@ -107,31 +97,21 @@ class SpeedMode:
         Returns
         -------
         A, B, C, D_v : ndarray
-            ξ_{k+1} = A ξ_k + B y_k and v_r,k = C ξ_k + D_v y_k on
-            ξ = [v_cmd,k−1, q₁…q_d, ξ_i] (saturation left out).
+            ξ_{k+1} = A ξ_k + B y_k and v_cmd,k = C ξ_k + D_v y_k on ξ = [v_cmd,k−1, ξ_i]
+            (saturation left out).
         """
         g = self._gain
-        d = self.delay
         Dv = g * (np.asarray(D, dtype=float) - np.array([[0.0, 0.0, 1.0]]))   # (T/M)(F_c − F)
         n_i = 0 if inner_state is None else inner_state[0].shape[0]
-        n = 1 + d + n_i
-        Cc = np.zeros((1, n))                 # v_cmd,k = c + Dv y + g C_i ξ_i
-        Cc[0, 0] = 1.0
-        if n_i:
-            Ai, Bi, Ci = inner_state
-            Cc[0, 1 + d:] = g * np.asarray(Ci).reshape(-1)
+        n = 1 + n_i
+        C = np.zeros((1, n))                  # v_cmd,k = c + Dv y + g C_i ξ_i
+        C[0, 0] = 1.0
         A = np.zeros((n, n))
         B = np.zeros((n, 3))
-        A[0], B[0] = Cc[0], Dv[0]             # c_{k+1} = v_cmd,k
-        if d:
-            A[1], B[1] = Cc[0], Dv[0]         # q₁ ← v_cmd,k
-            for i in range(1, d):
-                A[1 + i, i] = 1.0             # q_{i+1} ← q_i
         if n_i:
-            A[1 + d:, 1 + d:] = Ai
-            B[1 + d:] = Bi
-        if d:
-            C = np.zeros((1, n))
-            C[0, d] = 1.0                     # v_r,k = q_d (the oldest)
-            return A, B, C, np.zeros((1, 3))
-        return A, B, Cc, Dv
+            Ai, Bi, Ci = inner_state
+            C[0, 1:] = g * np.asarray(Ci).reshape(-1)
+            A[1:, 1:] = Ai
+            B[1:] = Bi
+        A[0], B[0] = C[0], Dv[0]              # c_{k+1} = v_cmd,k
+        return A, B, C, Dv

@@ -8,7 +8,7 @@ from itertools import chain
 
 import numpy as np
 
-from ..control.base import SURFACE, Guard
+from ..guards import SURFACE, Guard
 from .result import Event
 
 __all__ = ["GuardSet", "snap", "event_record", "diverged", "RowBuffer"]

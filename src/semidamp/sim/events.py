@@ -13,7 +13,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from ..control.base import Guard
+from ..guards import Guard
 
 __all__ = ["find_first_crossing", "may_cross", "guard_checks"]
 

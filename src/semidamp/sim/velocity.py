@@ -1,10 +1,11 @@
 """Velocity ("speed") mode, as the UR10 runs the paper's experiments (section 5.2).
 
 Every period k: measure x_k, ẋ_k, F_k through the sensors; the
-:class:`~semidamp.control.speed.SpeedMode` computes F_c,k, integrates the admittance
-v_cmd,k = v_cmd,k−1 + T (F_c,k − F_k)/M (M = ``controller.mass``), saturates at
-``actuator.max_speed`` and delays by ``actuator.delay`` periods; the reference is held
-over the period. The
+:class:`~semidamp.control.speed.SpeedMode` (the robot PC's part) computes F_c,k,
+integrates the admittance v_cmd,k = v_cmd,k−1 + T (F_c,k − F_k)/M (M =
+``controller.mass``) and saturates at ``actuator.max_speed``; the robot delays the
+reference by ``actuator.delay`` periods (:class:`DelayLine`) and holds it over the
+period. The
 robot's velocity follows the held reference v_r through a first-order lag τ and an
 acceleration limit a (either may be off). A position-controlled robot is not moved by
 the contact force, so the motion is piecewise linear with closed-form pieces:
@@ -20,6 +21,7 @@ Each piece is propagated exactly by the matrix exponential of z = [x, ẋ, w] (w
 from __future__ import annotations
 
 import math
+from collections import deque
 
 import numpy as np
 
@@ -27,7 +29,7 @@ from .common import RowBuffer
 from .engine import Switching
 from .result import Event, Segment
 
-__all__ = ["run_velocity", "velocity_pieces"]
+__all__ = ["run_velocity", "velocity_pieces", "DelayLine"]
 
 _CONST = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])   # ẋ = v, v̇ = 0
 _ACCEL = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0]])   # ẋ = v, v̇ = w
@@ -77,6 +79,30 @@ def velocity_pieces(v: float, v_ref: float, lag: float, accel_limit: float, dt: 
     return pieces
 
 
+class DelayLine:
+    """The robot's command delay: the reference sent d periods ago (the line starts
+    full of ``initial``; a simulation-only effect, the robot's latency).
+
+    Parameters
+    ----------
+    delay : int
+        d [periods], >= 0.
+    initial : float
+        Value before the first d commands arrive [m/s].
+    """
+
+    def __init__(self, delay: int, initial: float = 0.0) -> None:
+        self.queue = deque([float(initial)] * delay)
+
+    def __call__(self, value: float) -> float:
+        """Push this period's value; return the one sent d periods ago."""
+        q = self.queue
+        if not q:
+            return value
+        q.append(value)
+        return q.popleft()
+
+
 def _advance(kind: str, x: float, v: float, w: float, dt: float, lag: float) -> tuple[float, float, float]:
     """(x, ẋ, ẍ) after dt of one piece, on floats (the same closed forms as
     :func:`closed_form`)."""
@@ -116,6 +142,7 @@ def run_velocity(scenario, speed, contact, learning, sensors) -> tuple[list[Segm
     u = mode = bv = 0.0
     ideal, learns, law = sensors.ideal, learning.active, speed.kernel()
     follows = lag == 0.0 and not math.isfinite(act.accel_limit)
+    delayed = DelayLine(act.delay, scenario.initial.velocity)
     kinds = {"const": _CONST, "accel": _ACCEL, "lag": _lag(lag) if lag > 0 else None}
 
     def close(sgn=None):
@@ -143,6 +170,8 @@ def run_velocity(scenario, speed, contact, learning, sensors) -> tuple[list[Segm
         if learns:
             learning.observe(t, xm, vm, Fm, signs[0] > 0)
         u, mode, bv, v_ref = law(t, xm, vm, Fm)                 # section 5.2
+        if act.delay:
+            v_ref = delayed(v_ref)
         if follows:
             v = v_ref                                          # follows exactly: the velocity jumps
         pieces = (("const", _CONST, 0.0, t_next - t),) if follows else \
