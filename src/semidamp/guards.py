@@ -6,13 +6,12 @@ mode switch of eq. 3, the kink and saturation of eq. 9), so neither imports the 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 __all__ = ["Guard", "SURFACE"]
 
 
-@dataclass(frozen=True)
-class Guard:
+class Guard(NamedTuple):
     """An affine switching surface g(x, ẋ) = c_x x + c_v ẋ + c_0 = 0.
 
     Parameters

@@ -87,7 +87,7 @@ def mode_matrices(scn, contact: bool, bv: float = 0.0, controller=None) -> tuple
     e, act = scn.environment, scn.actuator
     T = scn.controller.period
     free, touch, _ = mode_laws(scn, controller)
-    law = replace(touch, bv0=float(bv), bv1=0.0, xc=0.0) if contact else free
+    law = touch._replace(bv0=float(bv), bv1=0.0, xc=0.0) if contact else free
     ke, be = (e.stiffness, e.damping) if contact else (0.0, 0.0)
     plant = make_plant(scn.plant)
     if act.mode == "velocity":

@@ -72,8 +72,7 @@ class StateBlock:
                 np.array(self.C, dtype=float).reshape(1, n), np.array(self.e, dtype=float).reshape(n))
 
 
-@dataclass(frozen=True)
-class Law:
+class Law(NamedTuple):
     """Control force in one region: F_c = p(t) + k_x x + k_v ẋ + k_F F − b_v(x) ẋ.
 
     Parameters
