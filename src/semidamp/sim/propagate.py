@@ -1,0 +1,181 @@
+"""Exact closed-form propagation of the held-input plant in one contact region.
+
+In one region of eq. (1) with the command held over the step (zero-order hold),
+
+    M ẍ + c ẋ + k x = u,    M > 0, c >= 0, k >= 0,
+
+with c = b + b_e (plant friction plus environment damping) and k = k_e (0 out of
+contact). With z = [x, ẋ, u] this is ż = A z,
+
+    A = [[0, 1, 0], [-k/M, -c/M, 1/M], [0, 0, 0]],
+
+and z(t) = expm(A t) z(0). :class:`HeldInput2` evaluates the first two rows of
+expm(A t) in closed form with plain Python floats, without ``scipy.linalg.expm``.
+
+With a = c/M, w = k/M, s = -a/2, q = s² - w and the dimensionless α = a t/2,
+β = q t², W = w t², r = sqrt(|β|), z± = λ± t (λ± = s ± sqrt(q), the roots of
+λ² + a λ + w), the 2×2 block is e^{st}[C I + S (A - s I)] with
+
+    C = cosh r, S = t sinh(r)/r   (q > 0),   C = cos r, S = t sin(r)/r   (q < 0),
+
+and the input response is Γ = [t² g, t S1]/M with S1 = e^{-α} S/t and
+g = ∫₀¹ τ e^{-ατ} S(βτ²)/t dτ (the second divided difference of exp at 0, z+, z-).
+Per regime, each formula is used only where it has no cancellation:
+
+- q > 0 and r >= 1 (well separated real roots): the modal form, e± = e^{z±},
+  S1 = (e+ - e-)/(2r), Φ11 = (|z-| e+ - |z+| e-)/(2r), Φ22 = (|z-| e- - |z+| e+)/(2r),
+  with λ+ = w/λ- (never s + sqrt(q), which cancels for a slow mode);
+- otherwise (q <= 0, or close real roots): S1 = e^{-α} S/t, Φ11 = e^{-α}(C + α S/t),
+  Φ22 = e^{-α}(C - α S/t), which are smooth through q = 0 (critical damping);
+- g = (1 - Φ11)/W, the particular solution u/k, only where Φ11 <= 1/2; where it
+  would cancel, a series with positive terms (ρt <= 2.5, ρ the spectral radius),
+  the divided difference (φ1(z+) - φ1(z-))/(2r) (r >= 1), (S1 - φ1(z-))/z+ (close
+  roots, |z+| > 0.5), or, for complex roots,
+  g = [(1 - e^{-α}(1 + α)) + α e^{-α}(1 - S/t) + 2 e^{-α} sin²(r/2)]/W,
+  a sum of non-negative terms.
+
+Exponents are never positive (s <= 0 and sqrt(q) <= |s|), so nothing overflows.
+"""
+
+from __future__ import annotations
+
+import math
+
+__all__ = ["HeldInput2"]
+
+_INV_FACT = tuple(1.0 / math.factorial(n) for n in range(40))
+_SERIES_MAX = 2.5        # ρt below which the series for g is used where 1 - Φ11 cancels
+
+
+def _series_terms(m: float) -> int:
+    """Terms K of the series for g with max(α, r) = m <= 2.5: the bound
+    K m^(2K) / (2K+2)! of the first term left out is below 1e-19 (g e^α >= 0.028)."""
+    k = 1
+    while (k + 1) * m ** (2 * k) * _INV_FACT[2 * k + 2] * 2.0 > 1e-19:
+        k += 1
+    return k
+
+
+_SERIES_K = tuple(_series_terms((i + 1) / 64) for i in range(161))     # K for m < (i+1)/64
+
+
+def _phi1(z: float) -> float:
+    """φ1(z) = (e^z - 1)/z, accurate for all z <= 0."""
+    return math.expm1(z) / z if z != 0.0 else 1.0
+
+
+class HeldInput2:
+    """Exact propagator of M ẍ + c ẋ + k x = u with u held constant over the step.
+
+    Parameters
+    ----------
+    mass : float
+        M [kg], > 0.
+    damping : float
+        c [N·s/m], >= 0: plant friction plus environment damping b_e.
+    stiffness : float
+        k [N/m], >= 0: environment stiffness k_e (0 out of contact).
+
+    Notes
+    -----
+    All results equal ``scipy.linalg.expm(A*dt) @ [x, v, u]`` for
+    A = [[0, 1, 0], [-k/M, -c/M, 1/M], [0, 0, 0]], to a few units of rounding of the
+    problem's own conditioning, in every regime (under-, over-, near-critically and
+    critically damped, free motion, tiny or huge k, heavy damping). The methods take
+    and return plain Python floats.
+    """
+
+    __slots__ = ("mass", "damping", "stiffness", "_a", "_w", "_im", "_h", "_q", "_sq",
+                 "_lp", "_lm", "_rho")
+
+    def __init__(self, mass: float, damping: float, stiffness: float):
+        M, c, k = float(mass), float(damping), float(stiffness)
+        if not (M > 0.0 and c >= 0.0 and k >= 0.0) or not all(map(math.isfinite, (M, c, k))):
+            raise ValueError(f"need finite M > 0, c >= 0, k >= 0; got {M}, {c}, {k}")
+        self.mass, self.damping, self.stiffness = M, c, k
+        self._a, self._w, self._im = c / M, k / M, 1.0 / M     # the entries of A
+        h = self._h = 0.5 * self._a                              # -s
+        q = self._q = h * h - self._w
+        sq = self._sq = math.sqrt(abs(q))
+        if q >= 0.0:
+            lm = -(h + sq)
+            self._lm, self._lp = lm, (self._w / lm if lm != 0.0 else 0.0)
+            self._rho = -lm
+        else:
+            self._lm = self._lp = 0.0
+            self._rho = math.sqrt(self._w)
+
+    def accel(self, x: float, v: float, u: float) -> float:
+        """ẍ [m/s²] at position ``x`` [m], velocity ``v`` [m/s] and force ``u`` [N]."""
+        return (u - self.damping * v - self.stiffness * x) / self.mass
+
+    def coefficients(self, dt: float) -> tuple[float, float, float, float, float, float]:
+        """The first two rows of expm(A dt), for a step of ``dt`` [s] >= 0.
+
+        Returns
+        -------
+        tuple of 6 float
+            (x←x [1], x←v [s], x←u [m/N], v←x [1/s], v←v [1], v←u [m/(N·s)]), so that
+            x(dt) = c0 x + c1 v + c2 u and ẋ(dt) = c3 x + c4 v + c5 u.
+        """
+        t = dt
+        if t == 0.0:
+            return 1.0, 0.0, 0.0, 0.0, 1.0, 0.0
+        q, al, r = self._q, self._h * t, self._sq * t
+        W = self._w * t * t
+        if q > 0.0 and r >= 1.0:                      # well separated real roots
+            zp, zm = self._lp * t, self._lm * t
+            ep, em, d = math.exp(zp), math.exp(zm), 2.0 * r
+            s1 = (ep - em) / d
+            p11 = (zp * em - zm * ep) / d
+            p22 = (zp * ep - zm * em) / d
+            g = (1.0 - p11) / W if p11 <= 0.5 else (_phi1(zp) - _phi1(zm)) / d
+        else:
+            e = math.exp(-al)
+            if q > 0.0:
+                cr, sr = math.cosh(r), math.sinh(r) / r
+            elif q < 0.0:
+                cr, sr = math.cos(r), math.sin(r) / r
+            else:
+                cr = sr = 1.0
+            s1 = e * sr
+            p11 = e * (cr + al * sr)
+            p22 = e * (cr - al * sr)
+            if p11 <= 0.5:
+                g = (1.0 - p11) / W
+            elif self._rho * t <= _SERIES_MAX:
+                g = e * self._series(al, q * t * t, max(al, r))
+            elif q >= 0.0:                            # close real roots, |z+| > 0.5
+                zp, zm = self._lp * t, self._lm * t
+                g = (s1 - _phi1(zm)) / zp
+            else:                                     # complex roots, α < 1.7, r > 1.8
+                hs = math.sin(0.5 * r)
+                g = (-math.expm1(-al) - al * e + al * e * (1.0 - sr) + 2.0 * e * hs * hs) / W
+        s = s1 * t
+        im = self._im
+        return p11, s, g * t * t * im, -self._w * s, p22, s * im
+
+    @staticmethod
+    def _series(al: float, be: float, m: float) -> float:
+        """e^α g = Σ_k Q_k (1/(2k)! + α/(2k+1)!), Q_1 = 1, Q_(k+1) = α² Q_k + β^k."""
+        n = _SERIES_K[int(m * 64.0)]
+        a2, f = al * al, _INV_FACT
+        qk, bk, acc = 1.0, 1.0, f[2] + al * f[3]
+        for k in range(2, n + 1):
+            bk *= be
+            qk = a2 * qk + bk
+            acc += qk * (f[2 * k] + al * f[2 * k + 1])
+        return acc
+
+    def propagate(self, x: float, v: float, u: float, dt: float) -> tuple[float, float]:
+        """State after ``dt`` [s] from position ``x`` [m] and velocity ``v`` [m/s] with
+        the force ``u`` [N] held: (x [m], ẋ [m/s])."""
+        c0, c1, c2, c3, c4, c5 = self.coefficients(dt)
+        return c0 * x + c1 * v + c2 * u, c3 * x + c4 * v + c5 * u
+
+    def evaluate(self, x0: float, v0: float, u: float, dt: float) -> tuple[float, float, float]:
+        """(x [m], ẋ [m/s], ẍ [m/s²]) after ``dt`` [s] from ``x0`` [m], ``v0`` [m/s] with
+        the force ``u`` [N] held: the dense solution for event location."""
+        c0, c1, c2, c3, c4, c5 = self.coefficients(dt)
+        x, v = c0 * x0 + c1 * v0 + c2 * u, c3 * x0 + c4 * v0 + c5 * u
+        return x, v, (u - self.damping * v - self.stiffness * x) / self.mass
