@@ -115,3 +115,19 @@ def test_markdown_numbers_follow_the_scenarios():
                    "Stable k_e range of each UR10 case at T = 0.02 s"):
         assert phrase in text, phrase
     assert "M = 1 kg" not in text and "rtol 1e-11" not in text
+
+
+def test_golden_check_allows_only_round_off_in_chaotic_runs():
+    import copy
+
+    from .golden_check import GOLDEN, differences
+    golden = json.loads(GOLDEN.read_text())
+    new = copy.deepcopy(golden)
+    new["scenarios"]["paper-fig5"]["peak_force_N"] *= 1 + 1e-8                # a stable run: not allowed
+    new["ur10"]["ke_sweep"]["ur10-plate-bf1800"][0]["peak_force_N"] *= 1.5    # diverges: may move
+    new["ur10"]["ke_sweep"]["ur10-plate-bf1800"][0]["converges"] = True       # but its verdict may not
+    new["disagreements"]["fig5-converges-1.2"][2]["closest"]["value"] = True  # a tie to round-off
+    violations, moved = differences(new, golden)
+    assert [v[1] for v in violations] == ["scenarios.paper-fig5.peak_force_N",
+                                          "ur10.ke_sweep.ur10-plate-bf1800[0].converges"]
+    assert [m[1] for m in moved] == ["ur10.ke_sweep.ur10-plate-bf1800[0].peak_force_N"]

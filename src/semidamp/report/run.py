@@ -136,7 +136,10 @@ def _claim_sweeps(claim: Claim, runner: Runner) -> list[dict[str, Any]]:
             pts.append({"value": val, "measured": v["measured"], "target": v["target"],
                         "holds": v["verdict"] == "holds",
                         "distance": claim.distance(v["measured"], v["target"])})
-        best = min(pts, key=lambda p: p["distance"])
+        # the first of the settings that come closest (settings that give the same
+        # result up to round-off tie; the first one is reported)
+        dmin = min(p["distance"] for p in pts)
+        best = next(p for p in pts if p["distance"] <= dmin + 1e-9 * abs(dmin))
         rows.append({"candidate": key, "label": label, "points": pts, "closest": best})
     return rows
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 from .common import GuardSet, diverged, event_record, snap
-from .events import find_first_crossing, guard_checks, may_cross
+from .events import find_first_crossing, first_crossing_between, guard_checks, may_cross
 from .result import Event
 
 __all__ = ["Switching"]
@@ -87,6 +87,12 @@ class Switching:
         """The earliest crossing on a grid with a dense solution, or None
         (:func:`~semidamp.sim.events.find_first_crossing`)."""
         return find_first_crossing(times, X, V, Acc, self.gs.guards, self.signs, evaluate)
+
+    def locate_interval(self, ta: float, tb: float, x0: float, v0: float, a0: float, x1: float, v1: float,
+                        a1: float, evaluate):
+        """The earliest crossing in one interval [ta, tb] [s], on floats, or None
+        (:func:`~semidamp.sim.events.first_crossing_between`)."""
+        return first_crossing_between(ta, tb, x0, v0, a0, x1, v1, a1, self.gs.guards, self.signs, evaluate)
 
     def cross(self, gi: int, te: float, xe: float, xdot_e: float, t_start: float) -> tuple[float, float, str | None]:
         """Handle a located crossing of guard ``gi`` at ``te`` [s] in a piece that started

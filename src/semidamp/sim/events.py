@@ -15,10 +15,11 @@ import numpy as np
 
 from ..guards import Guard
 
-__all__ = ["find_first_crossing", "may_cross", "guard_checks"]
+__all__ = ["find_first_crossing", "first_crossing_between", "may_cross", "guard_checks"]
 
 #: Absolute tolerance on event times [s].
 T_TOL = 1e-15
+EPS = float(np.finfo(float).eps)
 
 
 def _newton(fd: Callable[[float], tuple[float, float]], a: float, b: float,
@@ -44,11 +45,15 @@ def _newton(fd: Callable[[float], tuple[float, float]], a: float, b: float,
         else:
             b = t
         step = f / df if df != 0.0 else math.inf
+        tol = T_TOL + 2 * EPS * abs(t)
+        if abs(step) <= tol:
+            # converged (the step is below rounding: t - step may round back onto t)
+            return min(max(t - step, a), b)
         t_new = t - step
         if not (a < t_new < b):
             t_new = 0.5 * (a + b)
-        if abs(t_new - t) <= T_TOL + 2 * np.finfo(float).eps * abs(t):
-            return t_new
+            if b - a <= tol:
+                return t_new
         t = t_new
     return t
 
@@ -60,7 +65,7 @@ def _root(f: Callable[[float], float], a: float, b: float) -> float:
     if fa * fb > 0.0:  # pragma: no cover - guarded by callers
         return b
     from scipy.optimize import brentq  # imported where used: import semidamp stays light
-    return brentq(f, a, b, xtol=T_TOL, rtol=4 * np.finfo(float).eps, maxiter=200)
+    return brentq(f, a, b, xtol=T_TOL, rtol=4 * EPS, maxiter=200)
 
 
 def guard_checks(guards: Sequence[Guard], signs: Sequence[int]) -> list[tuple[float, float, float, float, int]]:
@@ -68,21 +73,87 @@ def guard_checks(guards: Sequence[Guard], signs: Sequence[int]) -> list[tuple[fl
     return [(g.cx, g.cv, g.c0, g.band, s) for g, s in zip(guards, signs)]
 
 
+def _candidate(cx, cv, c0, band, s, x0, v0, a0, x1, v1, a1, dt) -> int:
+    """1: a sign change of s·g + band over the interval, 2: an extremum that the
+    derivative bound lets reach the boundary (ġ is monotone across an interval of the
+    fine grid, so a dip beyond the bound stays inside), 0: neither."""
+    h1 = s * (cx * x1 + cv * v1 + c0) + band
+    d1 = s * (cx * v1 + cv * a1)
+    if h1 < 0.0 or (h1 == 0.0 and d1 < 0.0):
+        return 1
+    d0 = s * (cx * v0 + cv * a0)
+    if d0 < 0.0 < d1 and min(s * (cx * x0 + cv * v0 + c0) + band, h1) <= 2.0 * max(-d0, d1) * dt:
+        return 2
+    return 0
+
+
 def may_cross(checks, x0: float, v0: float, a0: float, x1: float, v1: float, a1: float, dt: float) -> bool:
     """Scalar pre-check of one interval: True unless :func:`find_first_crossing` is sure
-    to find nothing in it (no sign change of any guard and no extremum that the
-    derivative bound lets reach the boundary). Same conditions, on Python floats."""
+    to find nothing in it (same conditions, on Python floats)."""
     for cx, cv, c0, band, s in checks:
-        h1 = s * (cx * x1 + cv * v1 + c0) + band
-        d1 = s * (cx * v1 + cv * a1)
-        if h1 < 0.0 or (h1 == 0.0 and d1 < 0.0):
+        if _candidate(cx, cv, c0, band, s, x0, v0, a0, x1, v1, a1, dt):
             return True
-        d0 = s * (cx * v0 + cv * a0)
-        if d0 < 0.0 < d1:
-            h0 = s * (cx * x0 + cv * v0 + c0) + band
-            if min(h0, h1) <= 2.0 * max(-d0, d1) * dt:
-                return True
     return False
+
+
+def _refine(g: Guard, s: int, ta: float, tb: float, ha: float, hb: float, crossing: bool,
+            evaluate: Callable[[float], tuple[float, float, float]]) -> float | None:
+    """The crossing time of guard g (side s) in [ta, tb] (a sign change when
+    ``crossing``, else a dip), or None for a dip that stays inside."""
+    band = g.band
+
+    def hval(t: float) -> float:
+        x, v, _ = evaluate(t)
+        return s * (g.cx * x + g.cv * v + g.c0) + band
+
+    def hder(t: float) -> float:
+        _, v, a = evaluate(t)
+        return s * (g.cx * v + g.cv * a)
+
+    def hboth(t: float) -> tuple[float, float]:
+        x, v, a = evaluate(t)
+        return s * (g.cx * x + g.cv * v + g.c0) + band, s * (g.cx * v + g.cv * a)
+
+    def extremum(a: float, b: float, rising: bool) -> float:
+        """The zero of ġ in [a, b]; Newton on (ġ, g̈) for a position guard (g̈ = c_x ẍ),
+        Brent otherwise."""
+        if g.cv == 0.0:
+            sign = -1.0 if rising else 1.0            # _newton wants f(a) >= 0 > f(b)
+
+            def fd(t: float) -> tuple[float, float]:
+                _, v, acc = evaluate(t)
+                return sign * s * g.cx * v, sign * s * g.cx * acc
+            return _newton(fd, a, b)
+        return _root(hder, a, b)
+
+    if crossing:
+        if hval(ta) <= 0.0 and hder(ta) > 0.0:
+            # starts on the boundary moving inwards: the crossing is the one after the
+            # extremum, not the starting point
+            tm = extremum(ta, tb, False) if hder(tb) < 0.0 else ta
+            return _newton(hboth, tm, tb)
+        return _newton(hboth, ta, tb, ha, hb)
+    tm = extremum(ta, tb, True)            # the extremum of g inside the interval
+    if hval(tm) >= 0.0:
+        return None                        # a dip that stays inside the region
+    return _newton(hboth, ta, tm)
+
+
+def first_crossing_between(ta: float, tb: float, x0: float, v0: float, a0: float, x1: float, v1: float,
+                           a1: float, guards: Sequence[Guard], signs: Sequence[int],
+                           evaluate: Callable[[float], tuple[float, float, float]]) -> tuple[float, int] | None:
+    """:func:`find_first_crossing` on one interval [ta, tb], on Python floats."""
+    best: tuple[float, int] | None = None
+    for gi, (g, s) in enumerate(zip(guards, signs)):
+        kind = _candidate(g.cx, g.cv, g.c0, g.band, s, x0, v0, a0, x1, v1, a1, tb - ta)
+        if not kind:
+            continue
+        ha = s * (g.cx * x0 + g.cv * v0 + g.c0) + g.band
+        hb = s * (g.cx * x1 + g.cv * v1 + g.c0) + g.band
+        te = _refine(g, s, ta, tb, ha, hb, kind == 1, evaluate)
+        if te is not None and (best is None or te < best[0]):
+            best = (float(te), gi)
+    return best
 
 
 def find_first_crossing(times: np.ndarray, X: np.ndarray, V: np.ndarray, Acc: np.ndarray,
@@ -124,36 +195,11 @@ def find_first_crossing(times: np.ndarray, X: np.ndarray, V: np.ndarray, Acc: np
         cand = np.flatnonzero(cross | dip)
         if best is not None:
             cand = cand[times[cand] < best[0]]
-        if cand.size == 0:
-            continue
-
-        def hval(t: float, g=g, s=s, band=band) -> float:
-            x, v, _ = evaluate(t)
-            return s * (g.cx * x + g.cv * v + g.c0) + band
-
-        def hder(t: float, g=g, s=s) -> float:
-            _, v, a = evaluate(t)
-            return s * (g.cx * v + g.cv * a)
-
-        def hboth(t: float, g=g, s=s, band=band) -> tuple[float, float]:
-            x, v, a = evaluate(t)
-            return s * (g.cx * x + g.cv * v + g.c0) + band, s * (g.cx * v + g.cv * a)
-
         for j in cand:
-            ta, tb = float(times[j]), float(times[j + 1])
-            if cross[j]:
-                if hval(ta) <= 0.0 and hder(ta) > 0.0:
-                    # starts on the boundary moving inwards: the crossing is the one
-                    # after the extremum, not the starting point
-                    tm = _root(hder, ta, tb) if hder(tb) < 0.0 else ta
-                    te = _newton(hboth, tm, tb)
-                else:
-                    te = _newton(hboth, ta, tb, float(h[j]), float(h[j + 1]))
-            else:
-                tm = _root(hder, ta, tb)  # the extremum of g inside the interval
-                if hval(tm) >= 0.0:
-                    continue  # a dip that stays inside the region
-                te = _newton(hboth, ta, tm)
+            te = _refine(g, s, float(times[j]), float(times[j + 1]), float(h[j]), float(h[j + 1]),
+                         bool(cross[j]), evaluate)
+            if te is None:
+                continue
             if best is None or te < best[0]:
                 best = (float(te), gi)
             break

@@ -17,25 +17,26 @@ from ..control.base import Measurement, law_function
 from .common import RowBuffer
 from .engine import Switching
 from .linear import expm, spectral_radius2
+from .propagate import HeldInput2
 from .result import Event, Segment
 
 __all__ = ["run_sampled"]
 
 
 class _Region:
-    """Cached propagators of one plant region for the sub-step h."""
+    """Cached propagators of one plant region for the sub-step h: the ZOH coefficients
+    of a whole sub-step, and the closed-form solution (:class:`HeldInput2`) for any
+    other interval (event location)."""
 
     def __init__(self, plant, ke, be, h):
-        self.ke, self.be, self.mass, self.friction = ke, be, plant.mass, plant.friction
+        self.ke, self.be = ke, be
         self.A = plant.held_input_matrix(ke, be)
         self.h = h
-        self.phi = expm(self.A * h)
-        p = self.phi
+        self.exact = HeldInput2(plant.mass, plant.friction + be, ke)
+        p = expm(self.A * h)
         # Python floats: arithmetic on NumPy scalars would cost ~10x in the hot loop
         self.c = tuple(float(p[i, j]) for i, j in ((0, 0), (0, 1), (0, 2), (1, 0), (1, 1), (1, 2)))
-
-    def accel(self, x, v, u):
-        return (u - self.friction * v - self.ke * x - self.be * v) / self.mass
+        self.accel = self.exact.accel
 
 
 def _tight(law, add, k, k_stop, T, x, v, ke, be, c, s0, limit, h):
@@ -172,18 +173,13 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
             t1 = min(t + (i + 1) * h, t_next)
             if t_next - t1 < 1e-12 * T:
                 t1 = t_next
-            z0 = np.array([x, v, u])
-            z1 = expm(reg.A * (t1 - tc)) @ z0
-            x1, v1 = float(z1[0]), float(z1[1])
+            exact = reg.exact
+            x1, v1 = exact.propagate(x, v, u, t1 - tc)
             hit = None
             if crosses(x, v, x1, v1, t1 - tc):
-                A, ta = reg.A, tc
-
-                def evaluate(tt, A=A, z0=z0, ta=ta):
-                    zz = expm(A * (tt - ta)) @ z0
-                    return zz[0], zz[1], float(A[1] @ zz)
-                hit = sw.locate(np.array([tc, t1]), np.array([x, x1]), np.array([v, v1]),
-                                np.array([reg.accel(x, v, u), reg.accel(x1, v1, u)]), evaluate)
+                def evaluate(tt, x0=x, v0=v, u=u, ta=tc, exact=exact):
+                    return exact.evaluate(x0, v0, u, tt - ta)
+                hit = sw.locate_interval(tc, t1, x, v, reg.accel(x, v, u), x1, v1, reg.accel(x1, v1, u), evaluate)
             if hit is None:
                 x, v, tc = x1, v1, t1
                 i += 1
@@ -191,7 +187,7 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
                     add((tc, x, v, u, mode, bv))
                 continue
             te, gi = hit
-            ze = expm(reg.A * (te - tc)) @ z0
+            ze = exact.propagate(x, v, u, te - tc)
             was_contact = signs[0] > 0
             # both limits of the event lie on the guard
             xe, ve, fail = sw.cross(gi, te, float(ze[0]), float(ze[1]), tc)

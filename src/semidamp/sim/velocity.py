@@ -198,9 +198,8 @@ def run_velocity(scenario, speed, contact, learning, sensors) -> tuple[list[Segm
                     zz = prop(z0, tt - ta)[0]
                     return zz[0], zz[1], float(A[1] @ zz)
                 z1 = prop(z0, t1 - tc)[0]
-                acc = [float(A[1] @ z0), float(A[1] @ z1)]
-                hit = sw.locate(np.array([tc, t1]), np.array([x, float(z1[0])]), np.array([v, float(z1[1])]),
-                                np.array(acc), evaluate)
+                hit = sw.locate_interval(tc, t1, x, v, float(A[1] @ z0), float(z1[0]), float(z1[1]),
+                                         float(A[1] @ z1), evaluate)
                 if hit is None:
                     x, v, tc = float(z1[0]), float(z1[1]), t1
                     break
