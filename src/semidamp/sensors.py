@@ -1,43 +1,55 @@
-"""Sensing: sampling, noise, bias, quantization, delay, low-pass filtering and dropouts.
+"""Sensing: the simulator's sensor channels, composed from :mod:`semidamp.signals`.
 
-One :class:`Channel` per measured quantity (force, position, velocity). A channel
-samples the true signal at its own period (0: at every control sample), adds bias and
-seeded Gaussian noise, quantizes, delays by whole samples, low-pass filters, and holds
-its output between samples. A dropped sample (probability ``dropout``) keeps the last
-output (the "hold last value" policy) and is counted in :attr:`Channel.dropouts`.
+One :class:`Channel` per measured quantity (force, position, velocity) is the chain
 
-The first-order filter is the discrete y_k = y_{k−1} + α (u_k − y_{k−1}) with α chosen
-so that its −3 dB point is *exactly* the cut-off f_c at the channel's sample rate:
-β = 1 − α = (2 − cos θ) − √((2 − cos θ)² − 1), θ = 2π f_c T_s (needs f_c < 1/(2 T_s)).
+    Hold(period) → Bias → Noise → Quantize → Delay → Dropout → LowPass(cutoff)
+
+of the faults a simulation injects on the true value (:mod:`semidamp.signals.faults`:
+sampling at the channel's own period, bias, seeded Gaussian noise, quantization, delay
+by whole samples, dropouts) and the filter the robot's PC runs on what arrives
+(:mod:`semidamp.signals.filters`: the first-order low-pass with its −3 dB point
+exactly at the cut-off). The output holds between samples, and a dropped sample keeps
+the last output (the "hold last value" policy), counted in :attr:`Channel.dropouts`.
+
+A :class:`SensorSuite` reads the three channels at each control sample, position
+first, then velocity, then force: with one shared seeded generator the draws (per
+sample: noise, then dropout) come in that order, so runs are reproducible.
 """
 
 from __future__ import annotations
 
-import math
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
 
-from .config.validation import check_nyquist
+from .signals import Bias, Chain, Delay, Differentiator, Dropout, Hold, LowPass, Noise, Quantize
+from .signals.faults import SampleNoise
+from .signals.filters import filter_alpha
 
 __all__ = ["Channel", "SensorSuite", "SampleNoise", "filter_alpha", "make_sensors"]
 
 
-def filter_alpha(cutoff: float, period: float) -> float:
-    """α of the discrete first-order low-pass with its −3 dB point at ``cutoff`` [Hz]
-    for samples every ``period`` [s]; 1 (no filtering) when ``cutoff`` is 0."""
-    if cutoff <= 0.0:
-        return 1.0
-    check_nyquist("cutoff", cutoff, period)
-    theta = 2.0 * math.pi * cutoff * period
-    c = 2.0 - math.cos(theta)
-    return 1.0 - (c - math.sqrt(c * c - 1.0))
+class _Unfiltered:
+    """The output stage of a channel without a cut-off: y + (u − y), the α = 1 update
+    of the single-class channel this facade replaced. It equals u up to one rounding
+    (where u and y differ in size or sign) and is kept so that runs stay bit-identical;
+    :class:`~semidamp.signals.filters.LowPass` with cut-off 0 is the exact identity."""
+
+    def reset(self) -> None:
+        self.y: float | None = None
+
+    def __call__(self, t: float, u: float, ts: float) -> float:
+        y = self.y
+        self.y = u if y is None else y + (u - y)
+        return self.y
 
 
 @dataclass
 class Channel:
-    """One measured quantity.
+    """One measured quantity: a :class:`~semidamp.signals.chain.Chain` of stages.
+
+    The settings are read when the channel is built and at :meth:`reset`. A setting
+    of 0 leaves its stage out; :attr:`ideal` channels return the true value.
 
     Parameters
     ----------
@@ -53,7 +65,12 @@ class Channel:
     dropout : float
         Probability in [0, 1) that a sample is lost (the output holds).
     rng : numpy.random.Generator
-        Seeded generator.
+        Seeded generator (default: seed 0), shared by the noise and dropout stages.
+
+    Attributes
+    ----------
+    chain : Chain
+        The stages, in the order above.
     """
 
     period: float = 0.0
@@ -76,57 +93,74 @@ class Channel:
                 and self.delay == 0 and self.cutoff == 0 and self.dropout == 0)
 
     def reset(self) -> None:
-        """Forget history and counters."""
-        self.next_t = -math.inf
-        self.line: deque = deque()
-        self.y: float | None = None
-        self.dropouts = 0
-        self.samples = 0
-        self._alpha_for: float | None = None
-        self._alpha = 1.0
+        """Forget history and counters; build the chain from the current settings."""
+        self._ideal = self.ideal
+        self._hold = Hold(self.period if self.period > 0 else 0.0)
+        self._dropout = Dropout(self.dropout, self.rng) if self.dropout > 0 else None
+        stages = [self._hold, Bias(self.bias)]             # bias 0 too: today's u + b + 0.0
+        if self.noise > 0:
+            stages.append(Noise(self.noise, self.rng))
+        if self.quantization > 0:
+            stages.append(Quantize(self.quantization))
+        if self.delay > 0:
+            stages.append(Delay(self.delay))
+        if self._dropout is not None:
+            stages.append(self._dropout)
+        stages.append(LowPass(self.cutoff) if self.cutoff > 0 else _Unfiltered())
+        self.chain = Chain(*stages)
+        self.chain.reset()
+
+    @property
+    def samples(self) -> int:
+        """Samples taken since the last reset (0 for an ideal channel)."""
+        return self._hold.samples
+
+    @property
+    def dropouts(self) -> int:
+        """Samples lost since the last reset."""
+        return 0 if self._dropout is None else self._dropout.dropouts
 
     def read(self, t: float, value: float, read_period: float) -> float:
-        """The channel's output at time t given the true value; ``read_period`` is the
-        caller's period (the sample rate when ``period`` is 0)."""
-        if self.ideal:
-            return value
-        ts = self.period if self.period > 0 else read_period
-        if t >= self.next_t - 1e-12 * max(1.0, abs(t)):
-            n = math.floor(t / ts + 1e-9) if self.period > 0 else None
-            self.next_t = (n + 1) * ts if n is not None else t + ts
-            self._sample(value, ts)
-        return value if self.y is None else self.y
+        """The channel's output at time ``t``.
 
-    def _sample(self, value: float, ts: float) -> None:
-        self.samples += 1
-        raw = value + self.bias + (float(self.rng.normal(0.0, self.noise)) if self.noise > 0 else 0.0)
-        if self.quantization > 0:
-            raw = self.quantization * round(raw / self.quantization)
-        self.line.append(raw)
-        if len(self.line) <= self.delay:
-            delayed = self.line[0]                 # before the line fills: the oldest sample
-        else:
-            delayed = self.line.popleft()
-        if self.dropout > 0 and self.y is not None and self.rng.random() < self.dropout:
-            self.dropouts += 1                     # lost: hold the last output
-            return
-        if self._alpha_for != ts:
-            self._alpha_for, self._alpha = ts, filter_alpha(self.cutoff, ts)
-        self.y = delayed if self.y is None else self.y + self._alpha * (delayed - self.y)
+        Parameters
+        ----------
+        t : float
+            Time of the read [s].
+        value : float
+            The true value, in the quantity's unit.
+        read_period : float
+            The caller's period [s] (the sample period when ``period`` is 0).
+
+        Returns
+        -------
+        float
+            The measured value, held between samples.
+        """
+        if self._ideal:
+            return value
+        return self.chain.read(t, value, read_period)
 
 
 class SensorSuite:
     """Force, position and velocity channels read together at each control sample.
 
-    ``velocity_source = "differentiated"`` replaces the velocity channel's input by the
-    backward difference of the *measured* position, which the velocity channel then
-    filters.
+    Parameters
+    ----------
+    force, position, velocity : Channel
+        The channels [N], [m], [m/s].
+    velocity_source : str
+        ``"measured"``; or ``"differentiated"``: the velocity channel's input is the
+        backward difference (:class:`~semidamp.signals.filters.Differentiator`) of
+        the *measured* position, which the velocity channel then filters (the true
+        velocity on the first read).
     """
 
     def __init__(self, force: Channel, position: Channel, velocity: Channel,
                  velocity_source: str = "measured") -> None:
         self.force, self.position, self.velocity = force, position, velocity
         self.velocity_source = velocity_source
+        self.differentiator = Differentiator()
         self.reset()
 
     @property
@@ -136,21 +170,31 @@ class SensorSuite:
             self.velocity_source == "measured"
 
     def reset(self) -> None:
-        """Reset every channel."""
+        """Reset every channel and the differentiator."""
         for c in (self.force, self.position, self.velocity):
             c.reset()
-        self._last = None
+        self.differentiator.reset()
 
     def read(self, t: float, x: float, xdot: float, force: float, period: float) -> tuple[float, float, float]:
-        """Measured (x, ẋ, F) at time t from the true values."""
+        """Measured values from the true ones.
+
+        Parameters
+        ----------
+        t : float
+            Time of the read [s].
+        x, xdot, force : float
+            True position [m], velocity [m/s] and contact force [N].
+        period : float
+            The caller's (control) period [s].
+
+        Returns
+        -------
+        tuple of float
+            Measured (x [m], ẋ [m/s], F [N]).
+        """
         xm = self.position.read(t, x, period)
         if self.velocity_source == "differentiated":
-            if self._last is None or t <= self._last[0]:
-                d = xdot if self._last is None else self._last[2]
-            else:
-                d = (xm - self._last[1]) / (t - self._last[0])
-            self._last = (t, xm, d)
-            vm = self.velocity.read(t, d, period)
+            vm = self.velocity.read(t, self.differentiator(t, xm, period, xdot), period)
         else:
             vm = self.velocity.read(t, xdot, period)
         return xm, vm, self.force.read(t, force, period)
@@ -163,7 +207,18 @@ class SensorSuite:
 
 
 def make_sensors(p) -> SensorSuite:
-    """The sensor suite of a :class:`~semidamp.params.SensorParams`."""
+    """The sensor suite of a sensor configuration.
+
+    Parameters
+    ----------
+    p : SensorParams
+        The ``sensor`` section (:class:`~semidamp.config.loop.SensorParams`); one
+        generator seeded with ``p.seed`` serves every channel.
+
+    Returns
+    -------
+    SensorSuite
+    """
     rng = np.random.default_rng(p.seed)
     chans = []
     for name in ("force", "position", "velocity"):
@@ -172,24 +227,3 @@ def make_sensors(p) -> SensorSuite:
                              delay=getattr(p, f"{name}_delay"), cutoff=getattr(p, f"{name}_cutoff"),
                              dropout=getattr(p, f"{name}_dropout"), rng=rng))
     return SensorSuite(*chans, velocity_source=p.velocity_source)
-
-
-class SampleNoise:
-    """Seeded Gaussian force noise [N] added to the estimator's samples in a
-    continuous-time loop (a simulation-only injection; "1 % noise" is σ = 0.01·F_d).
-
-    Parameters
-    ----------
-    sigma : float
-        Standard deviation [N], >= 0 (0: no noise).
-    seed : int
-        Seed of the generator.
-    """
-
-    def __init__(self, sigma: float, seed: int) -> None:
-        self.sigma = float(sigma)
-        self.rng = np.random.default_rng(seed)
-
-    def __call__(self) -> float:
-        """One noise sample [N]."""
-        return float(self.rng.normal(0.0, self.sigma)) if self.sigma > 0 else 0.0

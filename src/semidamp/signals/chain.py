@@ -63,6 +63,7 @@ class Chain:
 
     def __init__(self, *stages: Stage) -> None:
         self.stages = stages
+        self._steps = tuple(stage.__call__ for stage in stages)   # bound: cheaper to call
         self.period = next((p for p in (getattr(s, "period", 0.0) for s in stages) if p > 0), 0.0)
         self.y: float | None = None
 
@@ -91,8 +92,8 @@ class Chain:
         """
         if self.period > 0:
             ts = self.period
-        for stage in self.stages:
-            u = stage(t, u, ts)
+        for step in self._steps:
+            u = step(t, u, ts)
             if u is None:
                 return None
         self.y = u
@@ -116,7 +117,11 @@ class Chain:
             The new output; the last output when no new sample came through; ``value``
             itself before any output exists.
         """
-        u = self(t, value, read_period)
-        if u is not None:
-            return u
-        return value if self.y is None else self.y
+        ts = self.period if self.period > 0 else read_period
+        u = value
+        for step in self._steps:                # the loop of __call__, inlined: the hot path
+            u = step(t, u, ts)
+            if u is None:
+                return value if self.y is None else self.y
+        self.y = u
+        return u
