@@ -93,3 +93,60 @@ def test_differentiated_velocity():
     vs = [suite.read(tt, 0.5 * tt * tt, tt, 0.0, TS)[1] for tt in t]   # x = t²/2, ẋ = t
     assert vs[-1] == pytest.approx(t[-1], abs=0.05)
     assert not suite.ideal
+
+
+def composed(rng, period, bias, noise, quantization, delay, dropout, cutoff):
+    """The facade's stages composed by hand, in its order."""
+    from semidamp.signals import Bias, Chain, Delay, Dropout, Hold, LowPass, Noise, Quantize
+    return Chain(Hold(period), Bias(bias), Noise(noise, rng), Quantize(quantization), Delay(delay),
+                 Dropout(dropout, rng), LowPass(cutoff))
+
+
+@pytest.mark.parametrize("settings", [
+    dict(period=0.03, bias=0.3, noise=0.1, cutoff=4.0),                   # Chain(Hold, Bias, Noise, LowPass)
+    dict(period=0.0, bias=-0.2, noise=0.05, quantization=0.02, delay=2, dropout=0.1, cutoff=10.0),
+    dict(period=0.025, bias=0.0, noise=0.1, quantization=0.01, delay=1, dropout=0.3, cutoff=2.0),
+])
+def test_stages_composed_by_hand_equal_the_channel(settings):
+    full = dict(period=0.0, bias=0.0, noise=0.0, quantization=0.0, delay=0, dropout=0.0, cutoff=0.0) | settings
+    ch = Channel(**full, rng=np.random.default_rng(5))
+    chain = composed(np.random.default_rng(5), **full)
+    u = np.sin(2 * np.pi * 1.7 * TS * np.arange(3000)) + 0.1
+    y_channel = run_channel(ch, u)
+    y_chain = np.array([chain.read(k * TS, float(v), TS) for k, v in enumerate(u)])
+    assert np.array_equal(y_channel, y_chain)                             # bit for bit
+    assert ch.samples == chain.stages[0].samples
+    assert ch.dropouts == chain.stages[5].dropouts
+    ch.reset()
+    assert ch.samples == ch.dropouts == 0
+
+
+def test_without_a_cutoff_the_channel_differs_from_its_bare_stages_by_one_rounding():
+    """The facade keeps today's α = 1 update y + (u − y) (bit-identical runs); the bare
+    chain without a LowPass passes u itself."""
+    from semidamp.signals import Bias, Chain, Hold, Noise
+    ch = Channel(noise=0.1, rng=np.random.default_rng(4))
+    chain = Chain(Hold(), Bias(0.0), Noise(0.1, np.random.default_rng(4)))
+    u = np.sin(2 * np.pi * 3.1 * TS * np.arange(5000))
+    y_channel = run_channel(ch, u)
+    y_chain = np.array([chain.read(k * TS, float(v), TS) for k, v in enumerate(u)])
+    np.testing.assert_allclose(y_channel, y_chain, rtol=0, atol=np.spacing(1.5))
+
+
+def test_suite_composed_by_hand_keeps_the_order_of_draws():
+    """Position, then velocity (differentiated), then force, from one generator."""
+    from semidamp.signals import Differentiator
+    settings = dict(period=0.0, bias=0.01, noise=0.02, quantization=0.0, delay=1, dropout=0.2, cutoff=8.0)
+    rng = np.random.default_rng(9)
+    suite = SensorSuite(*(Channel(**settings, rng=rng) for _ in range(3)), velocity_source="differentiated")
+    rng2 = np.random.default_rng(9)
+    force, position, velocity = (composed(rng2, **settings) for _ in range(3))
+    diff = Differentiator()
+    for k in range(2000):
+        t = k * TS
+        x, v, f = math.sin(t), math.cos(t), 5.0 + math.sin(3 * t)
+        xm = position.read(t, x, TS)
+        expected = (xm, velocity.read(t, diff(t, xm, TS, initial=v), TS), force.read(t, f, TS))
+        assert suite.read(t, x, v, f, TS) == expected
+    assert suite.dropouts == {"force": force.stages[5].dropouts, "position": position.stages[5].dropouts,
+                              "velocity": velocity.stages[5].dropouts}
