@@ -121,22 +121,9 @@ class Channel:
         return 0 if self._dropout is None else self._dropout.dropouts
 
     def read(self, t: float, value: float, read_period: float) -> float:
-        """The channel's output at time ``t``.
-
-        Parameters
-        ----------
-        t : float
-            Time of the read [s].
-        value : float
-            The true value, in the quantity's unit.
-        read_period : float
-            The caller's period [s] (the sample period when ``period`` is 0).
-
-        Returns
-        -------
-        float
-            The measured value, held between samples.
-        """
+        """The measured value at time ``t`` [s] for the true ``value`` (in the quantity's
+        unit), held between samples; ``read_period`` [s] is the caller's period, the
+        sample period when ``period`` is 0 (see :meth:`~semidamp.signals.chain.Chain.read`)."""
         if self._ideal:
             return value
         return self.chain.read(t, value, read_period)

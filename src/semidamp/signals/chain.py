@@ -74,22 +74,9 @@ class Chain:
         self.y = None
 
     def __call__(self, t: float, u: float, ts: float) -> float | None:
-        """Step every stage once.
-
-        Parameters
-        ----------
-        t : float
-            Time of the read [s].
-        u : float
-            The input, in the signal's unit.
-        ts : float
-            The caller's sample period [s]; replaced by :attr:`period` when that is > 0.
-
-        Returns
-        -------
-        float or None
-            The output, or None when a stage let no new sample through.
-        """
+        """Step every stage once (the :class:`Stage` contract): input ``u`` read at time
+        ``t`` [s], at the caller's period ``ts`` [s] (replaced by :attr:`period` when that
+        is > 0). Returns the output, or None when a stage let no new sample through."""
         if self.period > 0:
             ts = self.period
         for step in self._steps:
