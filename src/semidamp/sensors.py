@@ -35,6 +35,9 @@ class _Unfiltered:
     (where u and y differ in size or sign) and is kept so that runs stay bit-identical;
     :class:`~semidamp.signals.filters.LowPass` with cut-off 0 is the exact identity."""
 
+    def __init__(self) -> None:
+        self.reset()
+
     def reset(self) -> None:
         self.y: float | None = None
 

@@ -61,7 +61,8 @@ class Hold:
     def __call__(self, t: float, u: float, ts: float) -> float | None:
         """``u`` when a sample is due at time ``t`` [s], else None; ``ts`` [s] is the
         caller's period (used when :attr:`period` is 0)."""
-        if t < self.next_t - 1e-12 * max(1.0, abs(t)):
+        scale = abs(t)                              # max(1, |t|), without the call
+        if t < self.next_t - 1e-12 * (scale if scale > 1.0 else 1.0):
             return None
         if self.period > 0:
             self.next_t = (math.floor(t / self.period + 1e-9) + 1) * self.period
