@@ -43,20 +43,21 @@ import math
 
 __all__ = ["HeldInput2"]
 
-_INV_FACT = tuple(1.0 / math.factorial(n) for n in range(40))
-_SERIES_MAX = 2.5        # ρt below which the series for g is used where 1 - Φ11 cancels
+_F = tuple(1.0 / math.factorial(n) for n in range(40))
+_SERIES_MAX = 2.5        # ρt up to which the series for g is used where 1 - Φ11 cancels
 
 
-def _series_terms(m: float) -> int:
-    """Terms K of the series for g with max(α, r) = m <= 2.5: the bound
-    K m^(2K) / (2K+2)! of the first term left out is below 1e-19 (g e^α >= 0.028)."""
-    k = 1
-    while (k + 1) * m ** (2 * k) * _INV_FACT[2 * k + 2] * 2.0 > 1e-19:
-        k += 1
-    return k
+def _series_pairs(m: float) -> tuple[tuple[float, float], ...]:
+    """The (1/(2j+3)!, 1/(2j+2)!) for j = J..0 of the series for g with max(α, r) <= m:
+    the terms of total degree n > 2J left out are below (n/2+1) m^n/(n+2)! summed,
+    < 1e-19 (and e^α g >= 0.028 for ρt <= 2.5)."""
+    n = 2
+    while sum((i / 2 + 1) * m ** i / math.factorial(i + 2) for i in range(n + 1, n + 40)) > 1e-19:
+        n += 2
+    return tuple((_F[2 * j + 3], _F[2 * j + 2]) for j in range(n // 2, -1, -1))
 
 
-_SERIES_K = tuple(_series_terms((i + 1) / 64) for i in range(161))     # K for m < (i+1)/64
+_SERIES = tuple(_series_pairs((i + 1) / 64) for i in range(161))    # for m < (i+1)/64
 
 
 def _phi1(z: float) -> float:
@@ -132,19 +133,25 @@ class HeldInput2:
             g = (1.0 - p11) / W if p11 <= 0.5 else (_phi1(zp) - _phi1(zm)) / d
         else:
             e = math.exp(-al)
-            if q > 0.0:
-                cr, sr = math.cosh(r), math.sinh(r) / r
-            elif q < 0.0:
-                cr, sr = math.cos(r), math.sin(r) / r
-            else:
+            if r == 0.0:                              # critical damping (or r underflows)
                 cr = sr = 1.0
+            elif q > 0.0:
+                cr, sr = math.cosh(r), math.sinh(r) / r
+            else:
+                cr, sr = math.cos(r), math.sin(r) / r
             s1 = e * sr
             p11 = e * (cr + al * sr)
             p22 = e * (cr - al * sr)
             if p11 <= 0.5:
                 g = (1.0 - p11) / W
             elif self._rho * t <= _SERIES_MAX:
-                g = e * self._series(al, q * t * t, max(al, r))
+                # e^α g = Σ_j β^j φ_(2j+2)(α), φ_k(α) = Σ_i α^i/(i+k)! (positive terms for
+                # β >= 0): the recurrence φ_k = 1/k! + α φ_(k+1) downwards, Horner in β
+                be, phi, g = q * t * t, 0.0, 0.0
+                for fo, fe in _SERIES[int((al if al > r else r) * 64.0)]:
+                    phi = fe + al * (fo + al * phi)
+                    g = phi + be * g
+                g *= e
             elif q >= 0.0:                            # close real roots, |z+| > 0.5
                 zp, zm = self._lp * t, self._lm * t
                 g = (s1 - _phi1(zm)) / zp
@@ -154,18 +161,6 @@ class HeldInput2:
         s = s1 * t
         im = self._im
         return p11, s, g * t * t * im, -self._w * s, p22, s * im
-
-    @staticmethod
-    def _series(al: float, be: float, m: float) -> float:
-        """e^α g = Σ_k Q_k (1/(2k)! + α/(2k+1)!), Q_1 = 1, Q_(k+1) = α² Q_k + β^k."""
-        n = _SERIES_K[int(m * 64.0)]
-        a2, f = al * al, _INV_FACT
-        qk, bk, acc = 1.0, 1.0, f[2] + al * f[3]
-        for k in range(2, n + 1):
-            bk *= be
-            qk = a2 * qk + bk
-            acc += qk * (f[2 * k] + al * f[2 * k + 1])
-        return acc
 
     def propagate(self, x: float, v: float, u: float, dt: float) -> tuple[float, float]:
         """State after ``dt`` [s] from position ``x`` [m] and velocity ``v`` [m/s] with
