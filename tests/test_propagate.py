@@ -137,7 +137,7 @@ def coefficient_error(p, t, ref_phi, sens):
 
 def rho(M, c, k):
     """Spectral radius of the 2×2 block [1/s]."""
-    return HeldInput2(M, c, k)._rho
+    return HeldInput2(M, c, k).rho
 
 
 def from_zeta(M, zeta, k):

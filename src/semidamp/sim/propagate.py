@@ -1,40 +1,39 @@
 """Exact closed-form propagation of the held-input plant in one contact region.
 
-In one region of eq. (1) with the command held over the step (zero-order hold),
+In one region of eq. (1), with the command u held over the step (zero-order hold),
 
     M ẍ + c ẋ + k x = u,    M > 0, c >= 0, k >= 0,
 
-with c = b + b_e (plant friction plus environment damping) and k = k_e (0 out of
-contact). With z = [x, ẋ, u] this is ż = A z,
+c = b + b_e (plant friction plus environment damping) and k = k_e (0 out of
+contact). With z = [x, ẋ, u] this is ż = A z, A = [[0, 1, 0], [-k/M, -c/M, 1/M],
+[0, 0, 0]], and z(t) = expm(A t) z(0). :class:`HeldInput2` evaluates the first two
+rows of expm(A t) in closed form, in plain Python floats.
 
-    A = [[0, 1, 0], [-k/M, -c/M, 1/M], [0, 0, 0]],
+Notation: a = c/M, w = k/M, s = -a/2, q = s² - w; for a step t the dimensionless
+α = a t/2, β = q t², W = w t², r = sqrt(|β|) and z± = λ± t, λ± = s ± sqrt(q) the
+roots of λ² + a λ + w; ρ = max |λ±| the spectral radius. With
+C = cosh r, S̃ = sinh(r)/r for q > 0 (cos r, sin(r)/r for q < 0; both 1 at q = 0),
+the 2×2 block is e^{st}[C I + t S̃ (A - s I)], i.e.
 
-and z(t) = expm(A t) z(0). :class:`HeldInput2` evaluates the first two rows of
-expm(A t) in closed form with plain Python floats, without ``scipy.linalg.expm``.
+    Φ11 = e^{-α}(C + α S̃),  Φ12 = t S1,  Φ21 = -w t S1,  Φ22 = e^{-α}(C - α S̃),
+    S1 = e^{-α} S̃,
 
-With a = c/M, w = k/M, s = -a/2, q = s² - w and the dimensionless α = a t/2,
-β = q t², W = w t², r = sqrt(|β|), z± = λ± t (λ± = s ± sqrt(q), the roots of
-λ² + a λ + w), the 2×2 block is e^{st}[C I + S (A - s I)] with
+and the input response is (x←u, v←u) = (t² g, t S1)/M with
+g = ∫₀¹ τ e^{-ατ} S̃(βτ²) dτ, the second divided difference of exp at 0, z+, z-.
+Each piece is formed only where it does not cancel:
 
-    C = cosh r, S = t sinh(r)/r   (q > 0),   C = cos r, S = t sin(r)/r   (q < 0),
+- q > 0 and r >= 1 (well separated real roots): the modal form with e± = e^{z±},
+  S1 = (e+ - e-)/(2r), Φ11 = (|z-| e+ - |z+| e-)/(2r), Φ22 = (|z-| e- - |z+| e+)/(2r)
+  (no cosh·e^{-α} = inf·0), with λ+ = w/λ- (s + sqrt(q) cancels for a slow mode);
+- otherwise (complex, equal or close roots) the C, S̃ form above, smooth through q = 0;
+- g = (1 - Φ11)/W (the particular solution u/k) only where Φ11 <= 1/2. Elsewhere:
+  for ρt <= 2.5 the series e^α g = Σ_j β^j φ_{2j+2}(α), φ_k(α) = Σ_i α^i/(i+k)!
+  (positive terms for β >= 0); for r >= 1 the divided difference
+  (φ1(z+) - φ1(z-))/(2r), φ1(z) = (e^z - 1)/z; for close real roots (then |z+| > 0.5)
+  (S1 - φ1(z-))/z+; for complex roots the sum of non-negative terms
+  g = [1 - e^{-α}(1 + α) + α e^{-α}(1 - S̃) + 2 e^{-α} sin²(r/2)]/W.
 
-and the input response is Γ = [t² g, t S1]/M with S1 = e^{-α} S/t and
-g = ∫₀¹ τ e^{-ατ} S(βτ²)/t dτ (the second divided difference of exp at 0, z+, z-).
-Per regime, each formula is used only where it has no cancellation:
-
-- q > 0 and r >= 1 (well separated real roots): the modal form, e± = e^{z±},
-  S1 = (e+ - e-)/(2r), Φ11 = (|z-| e+ - |z+| e-)/(2r), Φ22 = (|z-| e- - |z+| e+)/(2r),
-  with λ+ = w/λ- (never s + sqrt(q), which cancels for a slow mode);
-- otherwise (q <= 0, or close real roots): S1 = e^{-α} S/t, Φ11 = e^{-α}(C + α S/t),
-  Φ22 = e^{-α}(C - α S/t), which are smooth through q = 0 (critical damping);
-- g = (1 - Φ11)/W, the particular solution u/k, only where Φ11 <= 1/2; where it
-  would cancel, a series with positive terms (ρt <= 2.5, ρ the spectral radius),
-  the divided difference (φ1(z+) - φ1(z-))/(2r) (r >= 1), (S1 - φ1(z-))/z+ (close
-  roots, |z+| > 0.5), or, for complex roots,
-  g = [(1 - e^{-α}(1 + α)) + α e^{-α}(1 - S/t) + 2 e^{-α} sin²(r/2)]/W,
-  a sum of non-negative terms.
-
-Exponents are never positive (s <= 0 and sqrt(q) <= |s|), so nothing overflows.
+No exponent is positive (s <= 0 and sqrt(q) <= |s|), so nothing overflows.
 """
 
 from __future__ import annotations
@@ -77,17 +76,24 @@ class HeldInput2:
     stiffness : float
         k [N/m], >= 0: environment stiffness k_e (0 out of contact).
 
+    Attributes
+    ----------
+    rho : float
+        ρ [1/s], the spectral radius of the 2×2 block (the fastest rate of the region).
+
     Notes
     -----
-    All results equal ``scipy.linalg.expm(A*dt) @ [x, v, u]`` for
-    A = [[0, 1, 0], [-k/M, -c/M, 1/M], [0, 0, 0]], to a few units of rounding of the
-    problem's own conditioning, in every regime (under-, over-, near-critically and
-    critically damped, free motion, tiny or huge k, heavy damping). The methods take
-    and return plain Python floats.
+    The results are expm(A dt) @ [x, v, u] for A = [[0, 1, 0], [-k/M, -c/M, 1/M],
+    [0, 0, 0]] to a few roundings of the problem's own conditioning (its first-order
+    change under a relative change of one rounding in each datum), in every regime:
+    under-, over-, near-critically and critically damped, free motion, tiny or huge
+    k, heavy damping. That is as accurate as ``scipy.linalg.expm`` for ρ dt <= 3 and
+    more accurate beyond, where expm loses the small entries of this badly scaled
+    matrix. The methods take and return plain Python floats.
     """
 
     __slots__ = ("mass", "damping", "stiffness", "_a", "_w", "_im", "_h", "_q", "_sq",
-                 "_lp", "_lm", "_rho")
+                 "_lp", "_lm", "rho")
 
     def __init__(self, mass: float, damping: float, stiffness: float):
         M, c, k = float(mass), float(damping), float(stiffness)
@@ -101,10 +107,10 @@ class HeldInput2:
         if q >= 0.0:
             lm = -(h + sq)
             self._lm, self._lp = lm, (self._w / lm if lm != 0.0 else 0.0)
-            self._rho = -lm
+            self.rho = -lm
         else:
             self._lm = self._lp = 0.0
-            self._rho = math.sqrt(self._w)
+            self.rho = math.sqrt(self._w)
 
     def accel(self, x: float, v: float, u: float) -> float:
         """ẍ [m/s²] at position ``x`` [m], velocity ``v`` [m/s] and force ``u`` [N]."""
@@ -144,7 +150,7 @@ class HeldInput2:
             p22 = e * (cr - al * sr)
             if p11 <= 0.5:
                 g = (1.0 - p11) / W
-            elif self._rho * t <= _SERIES_MAX:
+            elif self.rho * t <= _SERIES_MAX:
                 # e^α g = Σ_j β^j φ_(2j+2)(α), φ_k(α) = Σ_i α^i/(i+k)! (positive terms for
                 # β >= 0): the recurrence φ_k = 1/k! + α φ_(k+1) downwards, Horner in β
                 be, phi, g = q * t * t, 0.0, 0.0
