@@ -15,9 +15,11 @@ matrix would hide a wrong tiny entry (x←v is 1e-40 next to x←u = 1e6 for tin
 
 Tolerances (never widened to pass):
 
-- against the exact decimal reference: ``TOL = 1e-13`` in every regime; the largest
-  error seen over the grid and thousands of random cases is 6e-15 (underdamped,
-  ρt = 1000, the phase) and 6e-16 for ρt <= 30;
+- against the exact decimal reference: ``TOL = 1e-13`` in every regime (the brief's
+  target); the largest error seen over the grid below, ρt up to 1000, and 3000
+  random plants and steps is 5.5e-16 (2.5 eps). Without the three terms of A's
+  entries in the unit (t, x, v and u only) it is still below 6e-16 for ρt <= 30,
+  and 6e-15 at ρt = 1000 underdamped: the phase after 160 periods;
 - against ``scipy.linalg.expm``: the same 1e-13, where expm itself is that accurate.
   expm is not componentwise accurate on this badly scaled matrix when ρt is large
   (ρ the spectral radius of the 2×2 block): measured against the decimal reference,

@@ -87,9 +87,10 @@ class HeldInput2:
     [0, 0, 0]] to a few roundings of the problem's own conditioning (its first-order
     change under a relative change of one rounding in each datum), in every regime:
     under-, over-, near-critically and critically damped, free motion, tiny or huge
-    k, heavy damping. That is as accurate as ``scipy.linalg.expm`` for ρ dt <= 3 and
-    more accurate beyond, where expm loses the small entries of this badly scaled
-    matrix. The methods take and return plain Python floats.
+    k, heavy damping (measured: 2.5 eps at most; ``tests/test_propagate.py`` says how).
+    ``scipy.linalg.expm`` on the same matrix is within 2e-14 for ρ dt <= 3 but loses
+    the small entries of this badly scaled matrix beyond. The methods take and
+    return plain Python floats.
     """
 
     __slots__ = ("mass", "damping", "stiffness", "_a", "_w", "_im", "_h", "_q", "_sq",
@@ -113,11 +114,31 @@ class HeldInput2:
             self.rho = math.sqrt(self._w)
 
     def accel(self, x: float, v: float, u: float) -> float:
-        """ẍ [m/s²] at position ``x`` [m], velocity ``v`` [m/s] and force ``u`` [N]."""
+        """Acceleration from eq. (1), ẍ = (u - c ẋ - k x)/M.
+
+        Parameters
+        ----------
+        x : float
+            Position [m].
+        v : float
+            Velocity ẋ [m/s].
+        u : float
+            Force command [N].
+
+        Returns
+        -------
+        float
+            ẍ [m/s²].
+        """
         return (u - self.damping * v - self.stiffness * x) / self.mass
 
     def coefficients(self, dt: float) -> tuple[float, float, float, float, float, float]:
-        """The first two rows of expm(A dt), for a step of ``dt`` [s] >= 0.
+        """The first two rows of expm(A dt): the exact step for a fixed ``dt``.
+
+        Parameters
+        ----------
+        dt : float
+            Step [s], >= 0.
 
         Returns
         -------
@@ -169,14 +190,47 @@ class HeldInput2:
         return p11, s, g * t * t * im, -self._w * s, p22, s * im
 
     def propagate(self, x: float, v: float, u: float, dt: float) -> tuple[float, float]:
-        """State after ``dt`` [s] from position ``x`` [m] and velocity ``v`` [m/s] with
-        the force ``u`` [N] held: (x [m], ẋ [m/s])."""
+        """The state after ``dt`` with the force ``u`` held.
+
+        Parameters
+        ----------
+        x : float
+            Position at the start [m].
+        v : float
+            Velocity ẋ at the start [m/s].
+        u : float
+            Force command, held over the step [N].
+        dt : float
+            Step [s], >= 0.
+
+        Returns
+        -------
+        tuple of 2 float
+            (x [m], ẋ [m/s]) after ``dt``.
+        """
         c0, c1, c2, c3, c4, c5 = self.coefficients(dt)
         return c0 * x + c1 * v + c2 * u, c3 * x + c4 * v + c5 * u
 
     def evaluate(self, x0: float, v0: float, u: float, dt: float) -> tuple[float, float, float]:
-        """(x [m], ẋ [m/s], ẍ [m/s²]) after ``dt`` [s] from ``x0`` [m], ``v0`` [m/s] with
-        the force ``u`` [N] held: the dense solution for event location."""
+        """The dense solution for event location: position, velocity and acceleration
+        ``dt`` after (``x0``, ``v0``), with the force ``u`` held.
+
+        Parameters
+        ----------
+        x0 : float
+            Position at the start [m].
+        v0 : float
+            Velocity ẋ at the start [m/s].
+        u : float
+            Force command, held over the step [N].
+        dt : float
+            Time since the start [s], >= 0.
+
+        Returns
+        -------
+        tuple of 3 float
+            (x [m], ẋ [m/s], ẍ [m/s²]) after ``dt``.
+        """
         c0, c1, c2, c3, c4, c5 = self.coefficients(dt)
         x, v = c0 * x0 + c1 * v0 + c2 * u, c3 * x0 + c4 * v0 + c5 * u
         return x, v, (u - self.damping * v - self.stiffness * x) / self.mass
