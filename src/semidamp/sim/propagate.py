@@ -217,12 +217,10 @@ class HeldInput2:
 
         Parameters
         ----------
-        x0 : float
-            Position at the start [m].
-        v0 : float
-            Velocity ẋ at the start [m/s].
+        x0, v0 : float
+            Position [m] and velocity ẋ [m/s] at the start.
         u : float
-            Force command, held over the step [N].
+            Force command held since the start [N].
         dt : float
             Time since the start [s], >= 0.
 
