@@ -1,10 +1,14 @@
-"""Contact metrics in the spirit of python-control's ``step_info``.
+"""Contact metrics in the spirit of python-control's ``step_info``, for any log.
 
-Every figure is computed on the dense solution of a :class:`~semidamp.sim.SimResult`,
-not read off its output grid: extrema are refined with a bounded Brent search, band
-crossings with Brent's root finder, and integrals use Gauss–Legendre quadrature on
-every grid interval (split where an integrand has a kink). Metrics use the physical
-contact (x > 0), not the controller's mode.
+:func:`contact_metrics` takes a :class:`~semidamp.sim.SimResult`, the CSV that
+``semidamp simulate --log`` writes, or arrays, and turns each into a
+:class:`~semidamp.results.Log`; the figures are defined once, on the log. Where the
+log carries a dense solution (a simulation) they are refined on it: extrema and band
+crossings are located exactly between the samples and integrals use Gauss–Legendre
+quadrature on every grid interval, split where the integrand has a kink (see
+:mod:`semidamp.analysis.refine`). Without one they are read off the samples, and the
+dict states the resolution. Metrics use the physical contact (x > 0), not the
+controller's mode.
 """
 
 from __future__ import annotations
@@ -13,13 +17,13 @@ import math
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
-from scipy.signal import find_peaks
 
-from ..sim.result import Segment, SimResult, gauss_legendre
+from ..results import as_log
+from .refine import make_refiner
+from .series import prominent_peaks
 
-__all__ = ["contact_metrics", "estimator_metrics", "compare_runs", "METRIC_KEYS", "SETTLING_BAND",
-           "K_TOL", "B_TOL"]
+__all__ = ["contact_metrics", "estimator_metrics", "compare_runs", "METRIC_KEYS", "RESOLUTION_KEYS",
+           "SETTLING_BAND", "K_TOL", "B_TOL"]
 
 #: Convergence bands of the learner: |k̂ − k_e| <= 1 % k_e and |b̂ − b_e| <= 5 % b_e.
 K_TOL, B_TOL = 0.01, 0.05
@@ -32,11 +36,19 @@ METRIC_KEYS = (
     # extra figures used by the claim records
     "peak_time_s", "settled_at_s", "first_release_s", "last_contact_s",
 )
+#: Keys stating how the figures were obtained, after :data:`METRIC_KEYS`: ``refined``
+#: (True when refined on a dense solution), ``resolution_s`` (largest sample spacing
+#: [s]) and ``force_resolution_N`` (largest change of F_e over one sample step [N]).
+#: Without refinement, instants are good to about one sample step and forces to one
+#: step's change.
+RESOLUTION_KEYS = ("refined", "resolution_s", "force_resolution_N")
 
 #: Settling band, as a fraction of F_d.
 SETTLING_BAND = 0.02
 #: Extrema less prominent than this fraction of the signal scale are rounding noise.
 PROMINENCE = 1e-9
+
+_EMPTY = np.zeros(0, dtype=int)
 
 
 def _num(v) -> float | None:
@@ -46,135 +58,54 @@ def _num(v) -> float | None:
     return v if math.isfinite(v) else None
 
 
-def _refine_max(seg: Segment, key: str, ta: float, tb: float, sign: float = 1.0) -> tuple[float, float]:
-    """(t, value) of the extremum of ``key`` inside [ta, tb] of one segment."""
-    if tb <= ta:
-        val = float(seg.sample(ta)[key][0])
-        return ta, val
-
-    def f(t):
-        return -sign * float(seg.sample(t)[key][0])
-    res = minimize_scalar(f, bounds=(ta, tb), method="bounded",
-                          options={"xatol": 1e-12 * max(1.0, abs(tb)), "maxiter": 200})
-    cands = [(ta, -f(ta)), (tb, -f(tb)), (float(res.x), -float(res.fun))]
-    t, v = max(cands, key=lambda c: c[1])
-    return t, sign * v
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(start, stop) of the runs of True in mask."""
+    d = np.diff(np.concatenate(([0], mask.astype(np.int8), [0])))
+    return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist()))
 
 
-def _extrema(segs: list[Segment], key: str, scale: float, sign: float = 1.0) -> list[tuple[float, float]]:
-    """Refined interior local maxima (sign=+1) or minima (sign=−1) over a run of segments.
+def _grid_peaks(log, lo: int, hi: int, key: str, sign: float, scale: float):
+    """Rows (previous, peak, next) of the prominent peaks of sign·key in rows [lo, hi),
+    on the grid with repeated times dropped (the first of each kept)."""
+    t = log.t[lo:hi]
+    rows = np.arange(lo, hi)
+    if len(rows) > 1:
+        keep = np.ones(len(rows), dtype=bool)
+        keep[1:] = np.diff(t) > 0
+        rows = rows[keep]
+    if len(rows) < 3:
+        return _EMPTY, _EMPTY, _EMPTY
+    p = prominent_peaks(sign * getattr(log, key)[rows], PROMINENCE * scale)
+    return rows[p - 1], rows[p], rows[p + 1]
 
-    Candidates are grid peaks with a prominence above rounding noise
-    (``PROMINENCE · scale``); each is refined on the dense solution of the segment(s)
-    around it.
-    """
-    if not segs:
-        return []
-    ts = np.concatenate([s.t for s in segs])
-    ys = np.concatenate([_grid(s, key) for s in segs])
-    owner = np.concatenate([np.full(len(s.t), i) for i, s in enumerate(segs)])
-    keep = np.ones(len(ts), bool)
-    keep[1:] = np.diff(ts) > 0  # drop the duplicate point at segment joins
-    ts, ys, owner = ts[keep], ys[keep], owner[keep]
-    if len(ts) < 3:
-        return []
-    peaks, _ = find_peaks(sign * ys, prominence=PROMINENCE * scale)
-    out = []
-    for p in peaks:
-        cands = []
-        for o in sorted({int(owner[p - 1]), int(owner[p]), int(owner[p + 1])}):
-            seg = segs[o]
-            lo, hi = max(ts[p - 1], seg.t0), min(ts[p + 1], seg.t1)
-            if hi >= lo:
-                cands.append(_refine_max(seg, key, float(lo), float(hi), sign))
-        out.append(max(cands, key=lambda c: sign * c[1]))
+
+def _extrema(log, ref, ranges, key: str, scale: float, sign: float = 1.0) -> list[list[tuple[float, float]]]:
+    """Refined local maxima (sign=+1) or minima (sign=−1) of ``key`` in each row range."""
+    found = [_grid_peaks(log, lo, hi, key, sign, scale) for lo, hi in ranges]
+    counts = [len(f[1]) for f in found]
+    if not sum(counts):
+        return [[] for _ in ranges]
+    prev, peak, nxt = (np.concatenate([f[i] for f in found]) for i in range(3))
+    t, v = ref.extrema(prev, peak, nxt, key, sign)
+    out, k = [], 0
+    for c in counts:
+        out.append(list(zip(t[k:k + c].tolist(), v[k:k + c].tolist())))
+        k += c
     return out
 
 
-def _grid(seg: Segment, key: str) -> np.ndarray:
-    x, v = seg.z[:, 0], seg.z[:, 1]
-    held = seg.z[:, 2] if seg.law is None else None
-    j = np.arange(len(seg.t)).clip(0, max(len(seg.t) - 2, 0))
-    f, c, b = seg.outputs(seg.t, x, v, held, j)
-    return {"x": x, "xdot": v, "force": f, "command": c, "damping": np.broadcast_to(b, x.shape)}[key]
-
-
-def _phases(segs: list[Segment]) -> list[list[Segment]]:
-    phases, cur = [], []
-    for s in segs:
-        if s.contact:
-            cur.append(s)
-        elif cur:
-            phases.append(cur)
-            cur = []
-    if cur:
-        phases.append(cur)
-    return phases
-
-
-def _integral(segs: list[Segment], integrand, t_from: float = -math.inf) -> float:
-    """∫ integrand dt over segments (from ``t_from``), Gauss–Legendre per interval,
-    with intervals split at the roots of the integrand's sign changes."""
-    order = 5
-    nodes, weights = gauss_legendre(order)
-    total = 0.0
-    for seg in segs:
-        if seg.t1 <= t_from or len(seg.t) < 2:
-            continue
-        g = seg.gauss_nodes(order)
-        vals, signed = integrand(g)
-        sel = g["t"] >= t_from
-        n_int = len(seg.t) - 1
-        v = vals.reshape(n_int, order)
-        w = g["w"].reshape(n_int, order)
-        s = signed.reshape(n_int, order)
-        ok = sel.reshape(n_int, order).all(axis=1)
-        # intervals whose signed integrand changes sign get split at its roots
-        gx = _grid_signed(seg, integrand)
-        ends = np.column_stack([gx[:-1], s, gx[1:]])
-        kink = (np.sign(ends).max(axis=1) > 0) & (np.sign(ends).min(axis=1) < 0)
-        plain = ok & ~kink
-        total += float((v[plain] * w[plain]).sum())
-        for j in np.flatnonzero(~plain):
-            ta, tb = max(float(seg.t[j]), t_from), float(seg.t[j + 1])
-            if tb <= ta:
-                continue
-            total += _split_integral(seg, integrand, ta, tb, nodes, weights)
-    return total
-
-
-def _grid_signed(seg: Segment, integrand) -> np.ndarray:
-    d = {k: _grid(seg, k) for k in ("x", "xdot", "force", "command")}
-    d["t"] = seg.t
-    return integrand(d)[1]
-
-
-def _split_integral(seg: Segment, integrand, ta, tb, nodes, weights) -> float:
-    def signed(t):
-        d = seg.sample(t)
-        return float(integrand(d)[1][0])
-    probe = np.linspace(ta, tb, 9)
-    sv = [signed(t) for t in probe]
-    cuts = [ta]
-    for a, b, fa, fb in zip(probe[:-1], probe[1:], sv[:-1], sv[1:]):
-        if fa * fb < 0:
-            cuts.append(brentq(signed, a, b, xtol=1e-15))
-    cuts.append(tb)
-    total = 0.0
-    for a, b in zip(cuts[:-1], cuts[1:]):
-        if b <= a:
-            continue
-        d = seg.sample(a + nodes * (b - a))
-        total += float((integrand(d)[0] * weights).sum() * (b - a))
-    return total
-
-
-def contact_metrics(result: SimResult) -> dict[str, Any]:
+def contact_metrics(log, *, force_desired: float | None = None) -> dict[str, Any]:
     """Named contact figures of a run (None where undefined).
 
     Parameters
     ----------
-    result : SimResult
+    log : SimResult, Log, str, os.PathLike or mapping
+        A simulation result; a :class:`~semidamp.results.Log`; the path of a log CSV
+        (columns by name: ``t, x, xdot, force`` and optionally ``command, mode,
+        in_contact``, SI units; a repeated time holds an event's left and right
+        limits); or a mapping of such arrays.
+    force_desired : float, optional
+        F_d [N], required where the log does not carry it (a CSV, arrays).
 
     Returns
     -------
@@ -188,23 +119,36 @@ def contact_metrics(result: SimResult) -> dict[str, Any]:
         |F_e − F_d| <= 2 % F_d holds to the end) [s], ``contact_losses`` (releases
         after first contact), ``airborne_s`` (time out of contact after first
         contact) [s], ``final_force_N`` [N], ``rms_force_error_N`` (RMS of F_e − F_d
-        after first contact) [N], ``energy_J`` (∫|F_c ẋ| dt) [J]; and the extras
-        ``peak_time_s``, ``settled_at_s`` (absolute settling instant),
-        ``first_release_s`` and ``last_contact_s`` (start of the final contact) [s].
+        after first contact) [N], ``energy_J`` (∫|F_c ẋ| dt; None without a command
+        column) [J]; the extras ``peak_time_s``, ``settled_at_s`` (absolute settling
+        instant), ``first_release_s`` and ``last_contact_s`` (start of the final
+        contact) [s]; and :data:`RESOLUTION_KEYS`.
+
+    Raises
+    ------
+    ValueError
+        F_d is neither in the log nor given.
     """
+    log = as_log(log, force_desired=force_desired)
+    fd = log.force_desired
+    if fd is None:
+        raise ValueError("force_desired: the log does not carry F_d; pass force_desired=...")
+    t, force, n = log.t, log.force, len(log.t)
+    ref = make_refiner(log)
     out: dict[str, Any] = {k: None for k in METRIC_KEYS}
-    segs = [s for s in result.segments if len(s.t) >= 1]
-    fd = result.force_desired
-    if not segs:
+    same = log.piece[1:] == log.piece[:-1]
+    out.update(refined=ref.refined, resolution_s=log.sample_spacing,
+               force_resolution_N=float(np.max(np.abs(np.diff(force)[same]), initial=0.0)))
+    if n == 0:
         return out
-    t_end = segs[-1].t1
-    out["final_force_N"] = _num(result.force[-1]) if len(result.force) else None
-    out["energy_J"] = _num(_integral(segs, lambda d: (np.abs(d["command"] * d["xdot"]),
-                                                       d["command"] * d["xdot"])))
-    contacts = [e for e in result.events if e.kind == "contact"]
-    releases = [e for e in result.events if e.kind == "release"]
-    if segs[0].contact:
-        t_fc, v_fc = segs[0].t0, float(segs[0].z[0, 1])
+    t_end = float(t[-1])
+    out["final_force_N"] = _num(force[-1])
+    if log.command is not None:
+        out["energy_J"] = _num(ref.integral("energy", fd))
+    contacts = [e for e in log.events if e.kind == "contact"]
+    releases = [e for e in log.events if e.kind == "release"]
+    if log.in_contact[0]:
+        t_fc, v_fc = float(t[0]), float(log.xdot[0])
     elif contacts:
         t_fc, v_fc = contacts[0].t, contacts[0].xdot
     else:
@@ -215,32 +159,29 @@ def contact_metrics(result: SimResult) -> dict[str, Any]:
     out["contact_losses"] = len(after)
     out["first_release_s"] = after[0].t if after else None
     # start of the final contact phase, when the run ends in contact (None if airborne)
-    out["last_contact_s"] = max([e.t for e in contacts], default=t_fc) if segs[-1].contact else None
-    out["airborne_s"] = float(sum(s.t1 - s.t0 for s in segs if not s.contact and s.t0 >= t_fc))
+    out["last_contact_s"] = max([e.t for e in contacts], default=t_fc) if log.in_contact[-1] else None
+    out["airborne_s"] = _airborne(log.events, t_fc, t_end)
 
-    # ---- peaks (refined on the dense solution) ----
-    phases = _phases(segs)
-    fscale = max(fd, float(np.max(np.abs(result.force))) if len(result.force) else fd)
+    # ---- peaks (refined where there is a dense solution) ----
+    phases = _runs(log.in_contact)
+    fscale = max(fd, float(np.max(np.abs(force))))
     best_t, best_f = None, -math.inf
     post: list[float] = []
     xmax = -math.inf
-    for k, ph in enumerate(phases):
-        fgrid = np.concatenate([_grid(s, "force") for s in ph])
-        tgrid = np.concatenate([s.t for s in ph])
-        i = int(np.argmax(fgrid))
-        if fgrid[i] > best_f:
-            best_t, best_f = float(tgrid[i]), float(fgrid[i])
-        for t, f in _extrema(ph, "force", fscale):
+    for (lo, hi), ext in zip(phases, _extrema(log, ref, phases, "force", fscale)):
+        i = lo + int(np.argmax(force[lo:hi]))
+        if force[i] > best_f:
+            best_t, best_f = float(t[i]), float(force[i])
+        for tp, f in ext:
             if f > best_f:
-                best_t, best_f = t, f
-            if t > t_fc:
+                best_t, best_f = tp, f
+            if tp > t_fc:
                 post.append(f)
         # a later re-contact's jump is a local maximum when F_e falls after it
-        if ph[0].t0 > t_fc and len(fgrid) > 1 and fgrid[0] > fgrid[1]:
-            post.append(float(fgrid[0]))
-        xg = np.concatenate([_grid(s, "x") for s in ph])
-        xmax = max(xmax, float(xg.max()))
-        for _, xv in _extrema(ph, "x", max(abs(xmax), 1e-300)):
+        if t[lo] > t_fc and hi - lo > 1 and force[lo] > force[lo + 1]:
+            post.append(float(force[lo]))
+        xmax = max(xmax, float(log.x[lo:hi].max()))
+        for _, xv in _extrema(log, ref, [(lo, hi)], "x", max(abs(xmax), 1e-300))[0]:
             xmax = max(xmax, xv)
     out["peak_force_N"] = _num(best_f)
     out["peak_time_s"] = best_t
@@ -248,44 +189,80 @@ def contact_metrics(result: SimResult) -> dict[str, Any]:
     out["max_penetration_m"] = _num(xmax)
     out["overshoot_pct"] = _num((best_f - fd) / fd * 100.0)
 
-    # ---- settling: last instant with |F_e − F_d| > band, refined ----
-    band = SETTLING_BAND * fd
-    later = [s for s in segs if s.t1 > t_fc or (s.t0 >= t_fc)]
-    samples: list[tuple[float, float, int]] = []
-    for si, s in enumerate(later):
-        for t, f in zip(s.t, _grid(s, "force")):
-            samples.append((float(t), float(f), si))
-        if s.contact:
-            for sign in (1.0, -1.0):
-                samples += [(t, f, si) for t, f in _extrema([s], "force", fscale, sign)]
-    samples.sort(key=lambda r: (r[0], r[2]))
-    viol = [i for i, (t, f, _) in enumerate(samples) if t >= t_fc and abs(f - fd) > band]
-    if not viol:
-        out["settled_at_s"] = t_fc
-    elif viol[-1] < len(samples) - 1:
-        ta, fa, sa = samples[viol[-1]]
-        tb, _, sb = samples[viol[-1] + 1]
-        if sa == sb and tb > ta:
-            seg = later[sa]
-            sgn = 1.0 if fa > fd else -1.0
-
-            def excess(t):
-                return sgn * (float(seg.sample(t)["force"][0]) - fd) - band
-            try:
-                out["settled_at_s"] = brentq(excess, ta, tb, xtol=1e-14)
-            except ValueError:
-                out["settled_at_s"] = tb
-        else:
-            out["settled_at_s"] = tb
+    out["settled_at_s"] = _settled_at(log, ref, t_fc, fd, fscale)
     if out["settled_at_s"] is not None:
         out["settling_time_s"] = out["settled_at_s"] - t_fc
 
     # ---- RMS force error after first contact ----
     span = t_end - t_fc
     if span > 0:
-        sq = _integral(segs, lambda d: ((d["force"] - fd) ** 2, np.ones_like(d["force"])), t_from=t_fc)
+        sq = ref.integral("sqerr", fd, t_from=t_fc)
         out["rms_force_error_N"] = _num(math.sqrt(max(sq, 0.0) / span))
     return out
+
+
+def _airborne(events, t_fc: float, t_end: float) -> float:
+    """Time out of contact after first contact [s]: releases to the next contact (or end)."""
+    total, t_rel = 0.0, None
+    for e in events:
+        if e.t < t_fc:
+            continue
+        if e.kind == "release" and t_rel is None:
+            t_rel = e.t
+        elif e.kind == "contact" and t_rel is not None:
+            total += e.t - t_rel
+            t_rel = None
+    if t_rel is not None:
+        total += t_end - t_rel
+    return float(total)
+
+
+def _settled_at(log, ref, t_fc: float, fd: float, fscale: float) -> float | None:
+    """Last instant with |F_e − F_d| > band, located between the last violating sample
+    (grid rows and, when refined, the force extrema of each contact piece) and the next."""
+    t, force, piece = log.t, log.force, log.piece
+    band = SETTLING_BAND * fd
+    starts = np.flatnonzero(np.concatenate(([True], piece[1:] != piece[:-1])))
+    stops = np.append(starts[1:], len(t))
+    later = np.flatnonzero((t[stops - 1] > t_fc) | (t[starts] >= t_fc))
+    first = int(starts[later[0]]) if len(later) else len(t)
+    rows = np.arange(first, len(t))
+    bad = rows[(t[rows] >= t_fc) & (np.abs(force[rows] - fd) > band)]
+    # extrema: (position among the grid rows, t, insertion order, F, piece)
+    ext = []
+    if ref.refined:
+        cp = [k for k in later if log.in_contact[starts[k]]]
+        rng = [(int(starts[k]), int(stops[k])) for k in cp]
+        for sign in (1.0, -1.0):
+            for k, (lo, hi), found in zip(cp, rng, _extrema(log, ref, rng, "force", fscale, sign)):
+                for te, fe in found:
+                    pos = lo + int(np.searchsorted(t[lo:hi], te, side="right"))
+                    ext.append((pos, te, len(ext), fe, int(piece[lo])))
+    ext.sort(key=lambda e: e[:3])
+    ext_bad = [e for e in ext if e[1] >= t_fc and abs(e[3] - fd) > band]
+    g = int(bad[-1]) if len(bad) else None
+    if g is None and not ext_bad:
+        return t_fc
+    if ext_bad and (g is None or ext_bad[-1][0] > g):
+        last = ext_bad[-1]
+        nxt = [e for e in ext if e[0] == last[0] and e[1:3] > last[1:3]]
+        succ_row = last[0]
+        a = (last[1], last[3], last[4])
+    else:
+        nxt = [e for e in ext if e[0] == g + 1]
+        succ_row = g + 1
+        a = (float(t[g]), float(force[g]), int(piece[g]))
+    if nxt:
+        b = (nxt[0][1], nxt[0][3], nxt[0][4])
+    elif succ_row < len(t):
+        b = (float(t[succ_row]), float(force[succ_row]), int(piece[succ_row]))
+    else:
+        return None
+    (ta, fa, sa), (tb, fb, sb) = a, b
+    if sa == sb and tb > ta:
+        sgn = 1.0 if fa > fd else -1.0
+        return ref.crossing(sa, ta, tb, fa, fb, sgn, sgn * fd + band)
+    return tb
 
 
 def _converged_after(t: np.ndarray, ok: np.ndarray) -> float | None:
@@ -296,16 +273,31 @@ def _converged_after(t: np.ndarray, ok: np.ndarray) -> float | None:
     return float(t[0] if bad.size == 0 else t[bad[-1] + 1])
 
 
-def estimator_metrics(result: SimResult) -> dict[str, Any]:
+def estimator_metrics(result, *, stiffness: float | None = None, damping: float | None = None) -> dict[str, Any]:
     """The learner's figures: final ``k``, ``b``, and ``converged_s``.
 
-    ``converged_s`` [s] is measured from first contact: the time after which
-    |k̂ − k_e| <= 1 % k_e and |b̂ − b_e| <= 5 % b_e hold to the end (None if never).
-    ``x_fd_converged_s`` is the same for |x_fd − F_d/k_e| <= 1 %. Absolute instants
-    are ``converged_at_s`` and ``x_fd_converged_at_s``. For a known environment
-    (``estimator.method = none``) k and b are the true values and the times are 0.
+    Parameters
+    ----------
+    result : SimResult or log
+        A simulation (its scenario gives the true k_e, b_e and the method), or
+        anything :func:`~semidamp.results.as_log` accepts; a log without the columns
+        ``k_hat, b_hat`` gives None for every figure.
+    stiffness, damping : float, optional
+        True k_e [N/m] and b_e [N·s/m] for a log (a simulation knows its own).
+
+    Returns
+    -------
+    dict
+        ``converged_s`` [s] is measured from first contact: the time after which
+        |k̂ − k_e| <= 1 % k_e and |b̂ − b_e| <= 5 % b_e hold to the end (None if
+        never). ``x_fd_converged_s`` is the same for |x_fd − F_d/k_e| <= 1 %. Absolute
+        instants are ``converged_at_s`` and ``x_fd_converged_at_s``. For a known
+        environment (``estimator.method = none``) k and b are the true values and the
+        times are 0.
     """
-    scn = result.scenario
+    scn = getattr(result, "scenario", None)
+    if scn is None or not hasattr(result, "est_t"):
+        return _log_estimates(as_log(result), stiffness, damping)
     ke, be = scn.environment.stiffness, scn.environment.damping
     method = scn.estimator.method
     fc = [e.t for e in result.events if e.kind == "contact"]
@@ -313,22 +305,42 @@ def estimator_metrics(result: SimResult) -> dict[str, Any]:
     if result.known_environment:
         return {"method": method, "k": ke, "b": be, "converged_s": 0.0, "converged_at_s": t_fc,
                 "x_fd_converged_s": 0.0, "x_fd_converged_at_s": t_fc, "samples": 0}
+    return _convergence(method, result.est_t, result.est_k, result.est_b, result.est_x_fd, ke, be,
+                        result.force_desired, t_fc)
+
+
+def _convergence(method, t, k, b, x_fd, ke, be, fd, t_fc) -> dict[str, Any]:
     out = {"method": method, "k": None, "b": None, "converged_s": None, "converged_at_s": None,
-           "x_fd_converged_s": None, "x_fd_converged_at_s": None, "samples": int(len(result.est_t))}
-    if len(result.est_t) == 0:
+           "x_fd_converged_s": None, "x_fd_converged_at_s": None, "samples": int(len(t))}
+    if len(t) == 0:
         return out
-    out["k"], out["b"] = _num(result.est_k[-1]), _num(result.est_b[-1])
-    ok = (np.abs(result.est_k - ke) <= K_TOL * ke) & (np.abs(result.est_b - be) <= B_TOL * be)
-    xfd = result.force_desired / ke
-    okx = np.abs(result.est_x_fd - xfd) <= K_TOL * xfd
-    for key, flags in (("converged", ok), ("x_fd_converged", okx)):
-        at = _converged_after(result.est_t, flags)
+    out["k"], out["b"] = _num(k[-1]), _num(b[-1])
+    if ke is None or be is None:
+        return out
+    ok = (np.abs(k - ke) <= K_TOL * ke) & (np.abs(b - be) <= B_TOL * be)
+    flags = [("converged", ok)]
+    if fd is not None and x_fd is not None:
+        xfd = fd / ke
+        flags.append(("x_fd_converged", np.abs(x_fd - xfd) <= K_TOL * xfd))
+    for key, f in flags:
+        at = _converged_after(t, f)
         out[f"{key}_at_s"] = at
         out[f"{key}_s"] = None if at is None or t_fc is None else at - t_fc
     return out
 
 
-def compare_runs(a: SimResult, b: SimResult, *, key: str = "force", t_from: float | None = None,
+def _log_estimates(log, ke, be) -> dict[str, Any]:
+    """estimator_metrics of a log: on its held k_hat, b_hat (and x_fd) columns."""
+    contacts = [e.t for e in log.events if e.kind == "contact"]
+    t_fc = float(log.t[0]) if len(log.t) and log.in_contact[0] else (contacts[0] if contacts else None)
+    if not log.has_estimates:
+        out = _convergence(None, np.zeros(0), None, None, None, ke, be, None, t_fc)
+        out["samples"] = None
+        return out
+    return _convergence(None, log.t, log.k_hat, log.b_hat, log.x_fd, ke, be, log.force_desired, t_fc)
+
+
+def compare_runs(a, b, *, key: str = "force", t_from: float | None = None,
                  window: float | None = None, n: int = 20001) -> dict[str, float]:
     """RMS and largest difference of one output of two runs on a common dense grid.
 
@@ -343,6 +355,11 @@ def compare_runs(a: SimResult, b: SimResult, *, key: str = "force", t_from: floa
         Length of the comparison [s] (default: to the end of the shorter run).
     n : int
         Grid points.
+
+    Returns
+    -------
+    dict
+        ``rms`` and ``max`` of the difference (units of ``key``).
     """
     if t_from is None:
         fc = [e.t for e in a.events if e.kind == "contact"]

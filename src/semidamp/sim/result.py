@@ -1,4 +1,11 @@
-"""The simulator's result: output arrays, events, and the dense solution behind them."""
+"""The simulator's result: output arrays, events, and the dense solution behind them.
+
+A linear segment is evaluated between its grid points by the Taylor series of the
+matrix exponential, z(t_j + s) = Σ_k (A s)^k z_j / k!, summed to rounding: the grid
+step is at most a quarter of the fastest time scale (ρ s <= 0.25, about 15 terms),
+so this is exact to rounding and costs a few array products however many points are
+asked for. Where ρ s > 2 it falls back to ``expm``.
+"""
 
 from __future__ import annotations
 
@@ -8,33 +15,10 @@ import numpy as np
 from numpy.polynomial import polynomial as P
 
 from ..control.base import Law
-from .linear import expm
+from ..results import Event, Log
+from .linear import expm, spectral_radius2
 
 __all__ = ["Event", "Segment", "SimResult", "gauss_legendre", "assemble"]
-
-
-@dataclass(frozen=True)
-class Event:
-    """A located switching event.
-
-    Parameters
-    ----------
-    t : float
-        Time [s].
-    kind : str
-        ``"contact"`` / ``"release"`` for the surface; otherwise the guard's name with
-        ``"+"``/``"-"`` for the direction of crossing.
-    x, xdot : float
-        State at the event [m], [m/s] (after snapping onto the guard).
-    residual : float
-        Guard value at the located time before snapping (|x(t_e)| for the surface) [m].
-    """
-
-    t: float
-    kind: str
-    x: float
-    xdot: float
-    residual: float = 0.0
 
 
 def gauss_legendre(order: int) -> tuple[np.ndarray, np.ndarray]:
@@ -91,6 +75,8 @@ class Segment:
     damping: np.ndarray | None = None
     command: np.ndarray | None = None
     propagator: object | None = None
+    _rho: float | None = field(default=None, init=False, repr=False, compare=False)
+    _rows: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
     def t0(self) -> float:
@@ -105,20 +91,72 @@ class Segment:
         j = np.searchsorted(self.t, t, side="right") - 1
         return np.clip(j, 0, len(self.t) - 2 if len(self.t) > 1 else 0)
 
+    def taylor_order(self, span: float) -> int | None:
+        """Terms of the Taylor series of ``expm(A s)`` that reach rounding for |s| <= span [s].
+
+        None for a nonlinear segment, or where ρ·span > 2 (ρ the spectral radius of the
+        (x, ẋ) block [1/s]), where the series would need too many terms.
+        """
+        if self.A is None:
+            return None
+        if self._rho is None:
+            self._rho = spectral_radius2(self.A)
+        rs = self._rho * float(span)
+        if not rs <= 2.0:
+            return None
+        k, term = 0, 1.0
+        while term > 1e-18:
+            k += 1
+            term *= rs / k
+        return max(k, self.A.shape[0]) + 1
+
     def state(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """x, ẋ and the held input (or NaN) at arbitrary times inside the segment."""
+        """x [m], ẋ [m/s] and the held input (or NaN) at arbitrary times [s] in the segment."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         if self.A is None:
             y = np.asarray(self.sol(t)).reshape(2, -1)
             return y[0], y[1], np.full(t.shape, np.nan)
         j = self._interval(t)
+        s = t - self.t[j]
+        order = self.taylor_order(np.max(np.abs(s))) if len(s) else 1
         if self.propagator is not None:
-            zs = self.propagator(self.z[j], t - self.t[j])
-            return zs[:, 0], zs[:, 1], (zs[:, 2] if self.law is None else np.full(t.shape, np.nan))
-        zs = np.empty((len(t), self.z.shape[1]))
-        for i, (ti, ji) in enumerate(zip(t, j)):
-            zs[i] = expm(self.A * (ti - self.t[ji])) @ self.z[ji]
+            zs = self.propagator(self.z[j], s)
+        elif order is not None:                  # Σ (A s)^k z_j / k!, term by term
+            zs = self.z[j].astype(float)
+            term, At = zs.copy(), self.A.T
+            for k in range(1, order + 1):
+                term = (term @ At) * (s / k)[:, None]
+                zs += term
+        else:
+            zs = np.array([expm(self.A * si) @ self.z[ji] for si, ji in zip(s, j)]).reshape(len(t), -1)
         return zs[:, 0], zs[:, 1], (zs[:, 2] if self.law is None else np.full(t.shape, np.nan))
+
+    def series(self, j: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """Taylor coefficients of x [m] and ẋ [m/s] on grid intervals ``j`` in u = (t − t_j)/Δt_j.
+
+        Returns arrays ``(cx, cv)`` of shape (len(j), K+1) with x(t_j + u Δt_j) =
+        Σ_k cx[:, k] u^k for u in [0, 1]; None for a nonlinear segment or where the
+        series would be too long (see :meth:`taylor_order`).
+        """
+        j = np.asarray(j, dtype=int)
+        dt = self.t[j + 1] - self.t[j]
+        order = self.taylor_order(float(dt.max())) if len(j) else 1
+        if order is None:
+            return None
+        rows = self._rows.get(order)
+        if rows is None:                         # rows 0 and 1 of A^k / k!
+            m = self.A.shape[0]
+            rows = np.zeros((order + 1, 2, m))
+            rows[0, 0, 0] = rows[0, 1, 1] = 1.0
+            for k in range(1, order + 1):
+                rows[k] = rows[k - 1] @ self.A / k
+            rows = self._rows[order] = (rows[:, 0, :].T.copy(), rows[:, 1, :].T.copy())
+        powers = np.empty((len(j), order + 1))
+        powers[:, 0] = 1.0
+        powers[:, 1:] = dt[:, None]
+        np.cumprod(powers, axis=1, out=powers)
+        z = self.z[j]
+        return (z @ rows[0]) * powers, (z @ rows[1]) * powers
 
     def outputs(self, t, x, v, held=None, j=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Contact force F_e [N], command F_c [N] and b_v [N·s/m] at given states."""
@@ -136,45 +174,22 @@ class Segment:
         return force, np.asarray(held, dtype=float), self.damping[j]
 
     def sample(self, t) -> dict[str, np.ndarray]:
-        """Every output at arbitrary times inside the segment."""
+        """Every output at arbitrary times [s] inside the segment (SI units)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         x, v, held = self.state(t)
         f, c, b = self.outputs(t, x, v, held)
         return {"t": t, "x": x, "xdot": v, "force": f, "command": c, "damping": b}
 
-    def gauss_nodes(self, order: int = 5) -> dict[str, np.ndarray]:
-        """All outputs at Gauss–Legendre nodes of every grid interval, with weights [s].
-
-        Linear segments reuse one matrix exponential per (interval length, node), so
-        this costs a handful of ``expm`` calls however long the segment is.
-        """
-        nodes, weights = gauss_legendre(order)
-        if len(self.t) < 2:
-            empty = np.zeros(0)
-            return {"t": empty, "w": empty, "x": empty, "xdot": empty, "force": empty,
-                    "command": empty, "damping": empty, "interval": empty.astype(int)}
-        dt = np.diff(self.t)
-        j = np.repeat(np.arange(len(dt)), order)
-        frac = np.tile(nodes, len(dt))
-        tn = self.t[j] + frac * dt[j]
-        wn = np.tile(weights, len(dt)) * dt[j]
-        if self.A is None or self.propagator is not None:
-            x, v, held = self.state(tn)
-        else:
-            zs = np.empty((len(tn), self.z.shape[1]))
-            keys = np.round(dt / max(dt.max(), 1e-300), 12)
-            for key in np.unique(keys):
-                sel_int = np.flatnonzero(keys == key)
-                length = dt[sel_int[0]]
-                for k, nd in enumerate(nodes):
-                    E = expm(self.A * (nd * length))
-                    rows = sel_int * order + k
-                    zs[rows] = self.z[sel_int] @ E.T
-            x, v = zs[:, 0], zs[:, 1]
-            held = zs[:, 2] if self.law is None else None
-        f, c, b = self.outputs(tn, x, v, held, j)
-        return {"t": tn, "w": wn, "x": x, "xdot": v, "force": f, "command": c, "damping": b,
-                "interval": j}
+    def grid_outputs(self) -> dict[str, np.ndarray]:
+        """Every output at the grid points (the rows of the result), SI units."""
+        n = len(self.t)
+        x, v = self.z[:, 0], self.z[:, 1]
+        held = self.z[:, 2] if self.law is None else None
+        j = np.arange(n).clip(0, max(n - 2, 0))
+        f, c, b = self.outputs(self.t, x, v, held, j)
+        mode = np.full(n, self.law.mode) if self.law is not None else self.mode[j]
+        return {"t": self.t, "x": x, "xdot": v, "force": f, "command": c, "mode": mode,
+                "in_contact": np.full(n, self.contact), "damping": np.broadcast_to(b, self.t.shape)}
 
 
 @dataclass
@@ -274,6 +289,15 @@ class SimResult:
         """Only the surface events (``contact`` and ``release``)."""
         return [e for e in self.events if e.kind in ("contact", "release")]
 
+    def to_log(self) -> Log:
+        """This run as a :class:`~semidamp.results.Log`, with the dense solution attached
+        (the estimator's columns only when an estimator ran)."""
+        lens = [len(s.t) for s in self.segments]
+        est = {} if self.known_environment else {"k_hat": self.k_hat, "b_hat": self.b_hat, "x_fd": self.x_fd}
+        return Log(t=self.t, x=self.x, xdot=self.xdot, force=self.force, command=self.command, mode=self.mode,
+                   in_contact=self.in_contact, damping=self.damping, force_desired=self.force_desired,
+                   events=self.contact_events, piece=np.repeat(np.arange(len(lens)), lens), dense=self, **est)
+
     def to_columns(self) -> dict[str, np.ndarray]:
         """The log columns ``t,x,xdot,force,command,mode,in_contact`` (SI units)."""
         return {"t": self.t, "x": self.x, "xdot": self.xdot, "force": self.force,
@@ -282,20 +306,25 @@ class SimResult:
 
 def assemble(segments: list[Segment], events: list[Event], success: bool, message: str,
              force_desired: float, scenario=None) -> SimResult:
-    """Concatenate segment grids into the output arrays of a :class:`SimResult`."""
-    cols: dict[str, list[np.ndarray]] = {k: [] for k in
-                                         ("t", "x", "xdot", "force", "command", "mode", "in_contact", "damping")}
-    for seg in segments:
-        x, v = seg.z[:, 0], seg.z[:, 1]
-        held = seg.z[:, 2] if seg.law is None else None
-        f, c, b = seg.outputs(seg.t, x, v, held, np.arange(len(seg.t)).clip(0, max(len(seg.t) - 2, 0)))
-        mode = (np.full(len(seg.t), seg.law.mode) if seg.law is not None
-                else seg.mode[np.arange(len(seg.t)).clip(0, max(len(seg.t) - 2, 0))])
-        for key, val in (("t", seg.t), ("x", x), ("xdot", v), ("force", f), ("command", c),
-                         ("mode", mode), ("in_contact", np.full(len(seg.t), seg.contact)),
-                         ("damping", np.broadcast_to(b, seg.t.shape))):
-            cols[key].append(np.asarray(val))
-    arr = {k: (np.concatenate(v) if v else np.zeros(0)) for k, v in cols.items()}
+    """Concatenate segment grids into the output arrays of a :class:`SimResult`.
+
+    Parameters
+    ----------
+    segments : list of Segment
+        The dense solution, in time order.
+    events : list of Event
+        Located events in time order.
+    success : bool
+        False when the run stopped early.
+    message : str
+        Why it stopped (``"completed"`` otherwise).
+    force_desired : float
+        F_d [N].
+    scenario : Scenario, optional
+    """
+    keys = ("t", "x", "xdot", "force", "command", "mode", "in_contact", "damping")
+    grids = [seg.grid_outputs() for seg in segments]
+    arr = {k: (np.concatenate([g[k] for g in grids]) if grids else np.zeros(0)) for k in keys}
     return SimResult(t=arr["t"], x=arr["x"], xdot=arr["xdot"], force=arr["force"],
                      command=arr["command"], mode=arr["mode"].astype(int),
                      in_contact=arr["in_contact"].astype(bool), damping=arr["damping"].astype(float),

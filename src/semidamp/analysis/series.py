@@ -1,0 +1,229 @@
+"""Vectorised tools on many small problems at once: polynomials, bracketed roots, peaks.
+
+Each row of a coefficient array ``c`` (shape (N, K+1), ascending powers) is one
+polynomial in a local variable u, usually u in [0, 1] on one grid interval.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["poly_eval", "poly_root", "illinois", "shifted_offset", "prominent_peaks"]
+
+#: Local-variable tolerance of the root finders (u is of order 1).
+U_TOL = 1e-15
+
+
+def poly_eval(c: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Row-wise values of polynomials at u.
+
+    Parameters
+    ----------
+    c : ndarray, shape (N, K+1)
+        Ascending coefficients, one polynomial per row.
+    u : ndarray, shape (N,) or (N, q)
+        Points, one (or q) per row; a row-broadcast (N, q) array (stride 0, as from
+        ``np.broadcast_to``) is evaluated by one matrix product.
+
+    Returns
+    -------
+    ndarray, shape of u
+    """
+    u = np.asarray(u, dtype=float)
+    if u.ndim == 2 and u.shape[0] > 1 and u.strides[0] == 0:
+        return c @ np.vander(u[0], c.shape[1], increasing=True).T
+    if u.ndim == 2:
+        acc = np.repeat(c[:, -1:], u.shape[1], axis=1)
+        for k in range(c.shape[1] - 2, -1, -1):
+            acc *= u
+            acc += c[:, k:k + 1]
+        return acc
+    acc = c[:, -1].copy()
+    for k in range(c.shape[1] - 2, -1, -1):
+        acc *= u
+        acc += c[:, k]
+    return acc
+
+
+def poly_root(c: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_iter: int = 100) -> np.ndarray:
+    """A root of each row's polynomial in [lo, hi], where it changes sign.
+
+    Safeguarded Newton iteration: a Newton step that leaves the bracket is replaced
+    by bisection, and the bracket shrinks at every step, so it converges for any
+    sign change; near a simple root it converges quadratically.
+
+    Parameters
+    ----------
+    c : ndarray, shape (N, K+1)
+        Ascending coefficients.
+    lo, hi : ndarray, shape (N,)
+        Brackets with c(lo)·c(hi) <= 0.
+    max_iter : int
+        Iteration cap.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Roots to |Δu| <= 1e-15.
+    """
+    lo, hi = np.array(lo, dtype=float), np.array(hi, dtype=float)
+    d = c[:, 1:] * np.arange(1, c.shape[1])
+    glo, ghi = poly_eval(c, lo), poly_eval(c, hi)
+    slo = np.sign(glo)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = lo - glo * (hi - lo) / (ghi - glo)
+    u = np.where(np.isfinite(u) & (u >= lo) & (u <= hi), u, 0.5 * (lo + hi))
+    u = np.where(glo == 0.0, lo, np.where(ghi == 0.0, hi, u))
+    for _ in range(max_iter):
+        g, dg = poly_eval(c, u), poly_eval(d, u)
+        same = np.sign(g) == slo
+        lo, hi = np.where(same, u, lo), np.where(same, hi, u)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = g / dg
+        un = u - step
+        ok = np.isfinite(un) & (un >= lo) & (un <= hi)
+        done = (g == 0.0) | (ok & (np.abs(step) <= U_TOL))
+        u = np.where(g == 0.0, u, np.where(ok, un, 0.5 * (lo + hi)))
+        if done.all():
+            break
+    return u
+
+
+def illinois(f, a: np.ndarray, b: np.ndarray, fa: np.ndarray, fb: np.ndarray, max_iter: int = 200) -> np.ndarray:
+    """Roots of f in the brackets [a, b] (fa·fb < 0) by the Illinois method (modified
+    regula falsi; Dowell & Jarratt, BIT 11, 1971), all brackets at once.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(u) -> values`` for one point per bracket (arrays of shape (N,)).
+    a, b : ndarray, shape (N,)
+        Bracket ends.
+    fa, fb : ndarray, shape (N,)
+        f at the ends, of opposite signs.
+    max_iter : int
+        Iteration cap.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Roots to |b − a| <= 1e-15.
+    """
+    a, b = np.array(a, dtype=float), np.array(b, dtype=float)
+    fa, fb = np.array(fa, dtype=float), np.array(fb, dtype=float)
+    for _ in range(max_iter):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            c = (a * fb - b * fa) / (fb - fa)
+        c = np.where(np.isfinite(c), np.clip(c, np.minimum(a, b), np.maximum(a, b)), 0.5 * (a + b))
+        fc = np.asarray(f(c), dtype=float)
+        flip = fc * fb < 0
+        a, fa = np.where(flip, b, a), np.where(flip, fb, 0.5 * fa)
+        b, fb = c, fc
+        if ((fc == 0.0) | (np.abs(b - a) <= U_TOL)).all():
+            break
+    return b
+
+
+def shifted_offset(offset, t0: np.ndarray, dt: np.ndarray) -> np.ndarray:
+    """Coefficients in u of p(t₀ + u Δt), given p's ascending coefficients in t.
+
+    q_m = Δt^m Σ_{i>=m} C(i, m) c_i t₀^(i−m), one row per (t₀, Δt).
+
+    Parameters
+    ----------
+    offset : sequence of float
+        Ascending coefficients of p(t).
+    t0, dt : ndarray, shape (N,)
+        Interval starts and lengths [s].
+
+    Returns
+    -------
+    ndarray, shape (N, len(offset))
+    """
+    c = [float(v) for v in offset]
+    n = len(c)
+    out = np.zeros((len(t0), n))
+    for m in range(n):
+        acc = np.zeros(len(t0))
+        for i in range(n - 1, m - 1, -1):          # Horner in t₀
+            acc = acc * t0 + math.comb(i, m) * c[i]
+        out[:, m] = acc * dt ** m
+    return out
+
+
+def prominent_peaks(y: np.ndarray, min_prominence: float) -> np.ndarray:
+    """Indices of the local maxima of y whose topographic prominence is >= min_prominence.
+
+    The same peaks as ``scipy.signal.find_peaks(y, prominence=min_prominence)``: a
+    flat top counts once, at its middle sample; the prominence is the height above
+    the higher of the two lowest points reached, left and right, before a strictly
+    higher sample. Between consecutive peaks the signal only falls then rises, so the
+    prominence follows from the peak heights and the valley minima between them.
+
+    Parameters
+    ----------
+    y : ndarray, shape (n,)
+        Signal.
+    min_prominence : float
+        Smallest prominence kept (same units as y).
+
+    Returns
+    -------
+    ndarray of int
+    """
+    n = len(y)
+    if n < 3:
+        return np.zeros(0, dtype=int)
+    change = np.flatnonzero(y[1:] != y[:-1]) + 1
+    starts = np.concatenate(([0], change))
+    ends = np.concatenate((change - 1, [n - 1]))
+    vals = y[starts]
+    k = np.flatnonzero((vals[1:-1] > vals[:-2]) & (vals[1:-1] > vals[2:])) + 1
+    if k.size == 0:
+        return k
+    p = (starts[k] + ends[k]) // 2
+    a = y[p]
+    v = np.minimum.reduceat(y, np.concatenate(([0], p)))   # v[i]: lowest point left of peak i
+    thr = min_prominence
+    lower = a - np.maximum(v[:-1], v[1:])                  # prominence >= this
+    undecided = lower < thr
+    if not undecided.any():
+        return p
+    # the lowest point before a strictly higher peak bounds the prominence from above:
+    # all of a flat tail or a flat head is decided here
+    upper = a - np.maximum(np.minimum.accumulate(v)[:-1], np.minimum.accumulate(v[::-1])[::-1][1:])
+    undecided &= upper >= thr
+    keep = ~(lower < thr)
+    if undecided.any():
+        left, right = _window_minima(a.tolist(), v.tolist())
+        prom = a - np.maximum(left, right)
+        keep |= undecided & (prom >= thr)
+    return p[keep]
+
+
+def _window_minima(a: list, v: list) -> tuple[list, list]:
+    """Lowest valley left and right of each peak before a strictly higher peak (one
+    pass with a stack each way)."""
+    n = len(a)
+    left, right = [0.0] * n, [0.0] * n
+    stack: list = []
+    for i in range(n):
+        cur, ai = v[i], a[i]
+        while stack and stack[-1][0] <= ai:
+            m = stack.pop()[1]
+            if m < cur:
+                cur = m
+        left[i] = cur
+        stack.append((ai, cur))
+    stack = []
+    for i in range(n - 1, -1, -1):
+        cur, ai = v[i + 1], a[i]
+        while stack and stack[-1][0] <= ai:
+            m = stack.pop()[1]
+            if m < cur:
+                cur = m
+        right[i] = cur
+        stack.append((ai, cur))
+    return left, right
