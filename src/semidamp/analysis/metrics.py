@@ -79,19 +79,44 @@ def _grid_peaks(log, lo: int, hi: int, key: str, sign: float, scale: float):
     return rows[p - 1], rows[p], rows[p + 1]
 
 
-def _extrema(log, ref, ranges, key: str, scale: float, sign: float = 1.0) -> list[list[tuple[float, float]]]:
-    """Refined local maxima (sign=+1) or minima (sign=−1) of ``key`` in each row range."""
-    found = [_grid_peaks(log, lo, hi, key, sign, scale) for lo, hi in ranges]
-    counts = [len(f[1]) for f in found]
-    if not sum(counts):
-        return [[] for _ in ranges]
-    prev, peak, nxt = (np.concatenate([f[i] for f in found]) for i in range(3))
-    t, v = ref.extrema(prev, peak, nxt, key, sign)
-    out, k = [], 0
-    for c in counts:
-        out.append(list(zip(t[k:k + c].tolist(), v[k:k + c].tolist())))
-        k += c
-    return out
+class _Extrema:
+    """Refined local extrema of row ranges, found in one batch.
+
+    ``want(lo, hi, key, sign, scale)`` registers the maxima (sign=+1) or minima
+    (sign=−1) of ``key`` in rows [lo, hi) with prominence above ``PROMINENCE · scale``;
+    ``get`` returns them as a list of (t, value) once :meth:`solve` has refined all
+    of them with one call to the refiner.
+    """
+
+    def __init__(self, log, ref) -> None:
+        self.log, self.ref = log, ref
+        self.specs: dict[tuple, int] = {}
+        self.found: list = []
+        self.result: list[list[tuple[float, float]]] = []
+
+    def want(self, lo: int, hi: int, key: str, sign: float, scale: float) -> tuple:
+        spec = (lo, hi, key, sign, scale)
+        if spec not in self.specs:
+            self.specs[spec] = len(self.found)
+            self.found.append(_grid_peaks(self.log, lo, hi, key, sign, scale))
+        return spec
+
+    def solve(self) -> None:
+        counts = [len(f[1]) for f in self.found]
+        self.result = [[] for _ in self.found]
+        if not sum(counts):
+            return
+        prev, peak, nxt = (np.concatenate([f[i] for f in self.found]) for i in range(3))
+        keys = np.repeat([spec[2] for spec in self.specs], counts)
+        signs = np.repeat([spec[3] for spec in self.specs], counts)
+        t, v = self.ref.extrema(prev, peak, nxt, keys, signs)
+        k = 0
+        for n, c in enumerate(counts):
+            self.result[n] = list(zip(t[k:k + c].tolist(), v[k:k + c].tolist()))
+            k += c
+
+    def get(self, spec: tuple) -> list[tuple[float, float]]:
+        return self.result[self.specs[spec]]
 
 
 def contact_metrics(log, *, force_desired: float | None = None) -> dict[str, Any]:
@@ -143,8 +168,6 @@ def contact_metrics(log, *, force_desired: float | None = None) -> dict[str, Any
         return out
     t_end = float(t[-1])
     out["final_force_N"] = _num(force[-1])
-    if log.command is not None:
-        out["energy_J"] = _num(ref.integral("energy", fd))
     contacts = [e for e in log.events if e.kind == "contact"]
     releases = [e for e in log.events if e.kind == "release"]
     if log.in_contact[0]:
@@ -152,6 +175,11 @@ def contact_metrics(log, *, force_desired: float | None = None) -> dict[str, Any
     elif contacts:
         t_fc, v_fc = contacts[0].t, contacts[0].xdot
     else:
+        t_fc = None
+    span = t_end - t_fc if t_fc is not None else 0.0
+    energy, sq = ref.integrals(fd, t_fc if span > 0 else None)
+    out["energy_J"] = _num(energy)
+    if t_fc is None:
         return out
     out["first_contact_s"] = t_fc
     out["impact_velocity_mps"] = v_fc
@@ -162,17 +190,25 @@ def contact_metrics(log, *, force_desired: float | None = None) -> dict[str, Any
     out["last_contact_s"] = max([e.t for e in contacts], default=t_fc) if log.in_contact[-1] else None
     out["airborne_s"] = _airborne(log.events, t_fc, t_end)
 
-    # ---- peaks (refined where there is a dense solution) ----
+    # ---- peaks (refined where there is a dense solution), all in one batch ----
     phases = _runs(log.in_contact)
     fscale = max(fd, float(np.max(np.abs(force))))
+    ext = _Extrema(log, ref)
+    # the prominence floor of x uses the grid maxima so far (refinement moves them by
+    # far less than the noise the floor is there to drop)
+    xgrid = np.maximum.accumulate([float(log.x[lo:hi].max()) for lo, hi in phases])
+    wanted = [(ext.want(lo, hi, "force", 1.0, fscale), ext.want(lo, hi, "x", 1.0, max(abs(xg), 1e-300)))
+              for (lo, hi), xg in zip(phases, xgrid)]
+    settle = _settle_extrema(log, ext, t_fc, fscale)
+    ext.solve()
     best_t, best_f = None, -math.inf
     post: list[float] = []
     xmax = -math.inf
-    for (lo, hi), ext in zip(phases, _extrema(log, ref, phases, "force", fscale)):
+    for (lo, hi), (fspec, xspec) in zip(phases, wanted):
         i = lo + int(np.argmax(force[lo:hi]))
         if force[i] > best_f:
             best_t, best_f = float(t[i]), float(force[i])
-        for tp, f in ext:
+        for tp, f in ext.get(fspec):
             if f > best_f:
                 best_t, best_f = tp, f
             if tp > t_fc:
@@ -180,23 +216,18 @@ def contact_metrics(log, *, force_desired: float | None = None) -> dict[str, Any
         # a later re-contact's jump is a local maximum when F_e falls after it
         if t[lo] > t_fc and hi - lo > 1 and force[lo] > force[lo + 1]:
             post.append(float(force[lo]))
-        xmax = max(xmax, float(log.x[lo:hi].max()))
-        for _, xv in _extrema(log, ref, [(lo, hi)], "x", max(abs(xmax), 1e-300))[0]:
-            xmax = max(xmax, xv)
+        xmax = max(xmax, float(log.x[lo:hi].max()), *(xv for _, xv in ext.get(xspec)))
     out["peak_force_N"] = _num(best_f)
     out["peak_time_s"] = best_t
     out["post_impact_peak_N"] = _num(max(post)) if post else None
     out["max_penetration_m"] = _num(xmax)
     out["overshoot_pct"] = _num((best_f - fd) / fd * 100.0)
 
-    out["settled_at_s"] = _settled_at(log, ref, t_fc, fd, fscale)
+    out["settled_at_s"] = _settled_at(log, ref, ext, settle, t_fc, fd)
     if out["settled_at_s"] is not None:
         out["settling_time_s"] = out["settled_at_s"] - t_fc
 
-    # ---- RMS force error after first contact ----
-    span = t_end - t_fc
-    if span > 0:
-        sq = ref.integral("sqerr", fd, t_from=t_fc)
+    if sq is not None:                          # RMS of F_e − F_d after first contact
         out["rms_force_error_N"] = _num(math.sqrt(max(sq, 0.0) / span))
     return out
 
@@ -217,39 +248,58 @@ def _airborne(events, t_fc: float, t_end: float) -> float:
     return float(total)
 
 
-def _settled_at(log, ref, t_fc: float, fd: float, fscale: float) -> float | None:
+def _pieces(log) -> tuple[np.ndarray, np.ndarray]:
+    """(start, stop) rows of each piece."""
+    piece = log.piece
+    starts = np.flatnonzero(np.concatenate(([True], piece[1:] != piece[:-1])))
+    return starts, np.append(starts[1:], len(piece))
+
+
+def _settle_extrema(log, ext: _Extrema, t_fc: float, fscale: float) -> list[tuple]:
+    """Register the force maxima and minima of every contact piece from first contact on
+    (refined samples of the settling search); returns their specs."""
+    if not ext.ref.refined:
+        return []
+    t = log.t
+    starts, stops = _pieces(log)
+    later = (t[stops - 1] > t_fc) | (t[starts] >= t_fc)
+    specs = []
+    for sign in (1.0, -1.0):
+        for lo, hi in zip(starts[later].tolist(), stops[later].tolist()):
+            if log.in_contact[lo]:
+                specs.append(ext.want(lo, hi, "force", sign, fscale))
+    return specs
+
+
+def _settled_at(log, ref, ext: _Extrema, settle: list[tuple], t_fc: float, fd: float) -> float | None:
     """Last instant with |F_e − F_d| > band, located between the last violating sample
     (grid rows and, when refined, the force extrema of each contact piece) and the next."""
     t, force, piece = log.t, log.force, log.piece
     band = SETTLING_BAND * fd
-    starts = np.flatnonzero(np.concatenate(([True], piece[1:] != piece[:-1])))
-    stops = np.append(starts[1:], len(t))
+    starts, stops = _pieces(log)
     later = np.flatnonzero((t[stops - 1] > t_fc) | (t[starts] >= t_fc))
     first = int(starts[later[0]]) if len(later) else len(t)
     rows = np.arange(first, len(t))
     bad = rows[(t[rows] >= t_fc) & (np.abs(force[rows] - fd) > band)]
     # extrema: (position among the grid rows, t, insertion order, F, piece)
-    ext = []
-    if ref.refined:
-        cp = [k for k in later if log.in_contact[starts[k]]]
-        rng = [(int(starts[k]), int(stops[k])) for k in cp]
-        for sign in (1.0, -1.0):
-            for k, (lo, hi), found in zip(cp, rng, _extrema(log, ref, rng, "force", fscale, sign)):
-                for te, fe in found:
-                    pos = lo + int(np.searchsorted(t[lo:hi], te, side="right"))
-                    ext.append((pos, te, len(ext), fe, int(piece[lo])))
-    ext.sort(key=lambda e: e[:3])
-    ext_bad = [e for e in ext if e[1] >= t_fc and abs(e[3] - fd) > band]
+    extra = []
+    for spec in settle:
+        lo, hi = spec[0], spec[1]
+        for te, fe in ext.get(spec):
+            pos = lo + int(np.searchsorted(t[lo:hi], te, side="right"))
+            extra.append((pos, te, len(extra), fe, int(piece[lo])))
+    extra.sort(key=lambda e: e[:3])
+    ext_bad = [e for e in extra if e[1] >= t_fc and abs(e[3] - fd) > band]
     g = int(bad[-1]) if len(bad) else None
     if g is None and not ext_bad:
         return t_fc
     if ext_bad and (g is None or ext_bad[-1][0] > g):
         last = ext_bad[-1]
-        nxt = [e for e in ext if e[0] == last[0] and e[1:3] > last[1:3]]
+        nxt = [e for e in extra if e[0] == last[0] and e[1:3] > last[1:3]]
         succ_row = last[0]
         a = (last[1], last[3], last[4])
     else:
-        nxt = [e for e in ext if e[0] == g + 1]
+        nxt = [e for e in extra if e[0] == g + 1]
         succ_row = g + 1
         a = (float(t[g]), float(force[g]), int(piece[g]))
     if nxt:

@@ -52,9 +52,10 @@ class SampleRefiner:
     def __init__(self, log) -> None:
         self.log = log
 
-    def extrema(self, prev, peak, nxt, key: str, sign: float) -> tuple[np.ndarray, np.ndarray]:
-        """(t [s], value) of the extremum at each sampled peak: the sample itself."""
-        return self.log.t[peak], getattr(self.log, key)[peak]
+    def extrema(self, prev, peak, nxt, key, sign) -> tuple[np.ndarray, np.ndarray]:
+        """(t [s], value) of the extremum of ``key`` at each sampled peak: the sample itself."""
+        key = np.broadcast_to(np.asarray(key), (len(peak),))
+        return self.log.t[peak], np.where(key == "x", self.log.x[peak], self.log.force[peak])
 
     def crossing(self, piece: int, ta: float, tb: float, fa: float, fb: float, sgn: float, level: float) -> float:
         """Time [s] in [ta, tb] where sgn·F − level changes sign (linear interpolation)."""
@@ -63,34 +64,35 @@ class SampleRefiner:
             return tb
         return ta + (tb - ta) * ga / (ga - gb)
 
-    def integral(self, kind: str, fd: float, t_from: float = -math.inf) -> float:
-        """Trapezoid rule for ∫|F_c ẋ| dt (``"energy"``, split at sign changes of F_c ẋ)
-        or ∫(F − F_d)² dt (``"sqerr"``) from ``t_from`` [s]."""
+    def integrals(self, fd: float, t_from: float | None = None) -> tuple[float | None, float | None]:
+        """Trapezoid rule for ∫|F_c ẋ| dt [J] (split at the sign changes of F_c ẋ; None
+        without a command column) and ∫(F_e − F_d)² dt from ``t_from`` [N²·s]."""
         log = self.log
-        t = log.t
-        if kind == "energy":
-            g = log.command * log.xdot
-        else:
-            g = (log.force - fd) ** 2
-        if len(t) < 2:
-            return 0.0
-        dt = np.diff(t)
-        ga, gb = g[:-1], g[1:]
-        if t_from > t[0]:
-            i = int(np.searchsorted(t, t_from, side="right")) - 1
-            if i >= len(dt):
-                return 0.0
-            theta = (t_from - t[i]) / dt[i] if dt[i] > 0 else 1.0
-            ga, gb, dt = ga[i:].copy(), gb[i:], dt[i:].copy()
-            ga[0] = ga[0] + theta * (gb[0] - ga[0])
-            dt[0] = t[i + 1] - t_from
-        if kind != "energy":
-            return float(np.sum(0.5 * dt * (ga + gb)))
-        cross = ga * gb < 0
-        theta = np.where(cross, ga / np.where(cross, ga - gb, 1.0), 0.0)
-        area = np.where(cross, 0.5 * dt * (np.abs(ga) * theta + np.abs(gb) * (1 - theta)),
-                        0.5 * dt * (np.abs(ga) + np.abs(gb)))
-        return float(area.sum())
+        energy = None if log.command is None else _trapezoid(log.t, log.command * log.xdot, True)
+        if t_from is None:
+            return energy, None
+        t, g = log.t, (log.force - fd) ** 2
+        i = max(int(np.searchsorted(t, t_from, side="right")) - 1, 0)
+        if i >= len(t) - 1:
+            return energy, 0.0
+        t, g = t[i:].copy(), g[i:].copy()
+        if t_from > t[0]:                        # start at t_from, interpolated
+            g[0] += (t_from - t[0]) / (t[1] - t[0]) * (g[1] - g[0])
+            t[0] = t_from
+        return energy, _trapezoid(t, g, False)
+
+
+def _trapezoid(t: np.ndarray, g: np.ndarray, absolute: bool) -> float:
+    """∫ g dt by the trapezoid rule; of |g|, split at the sign changes, if ``absolute``."""
+    if len(t) < 2:
+        return 0.0
+    dt, ga, gb = np.diff(t), g[:-1], g[1:]
+    if not absolute:
+        return float(np.sum(0.5 * dt * (ga + gb)))
+    cross = ga * gb < 0
+    theta = np.where(cross, ga / np.where(cross, ga - gb, 1.0), 0.0)
+    area = np.where(cross, np.abs(ga) * theta + np.abs(gb) * (1 - theta), np.abs(ga) + np.abs(gb))
+    return float(np.sum(0.5 * dt * area))
 
 
 class DenseRefiner:
@@ -111,11 +113,26 @@ class DenseRefiner:
         self.segs = segments
         lens = np.array([len(s.t) for s in segments])
         self.start = np.concatenate(([0], np.cumsum(lens)[:-1]))
+        self._full: dict[int, dict | None] = {}
+        self._nodes: dict[int, dict] = {}
 
     # ---- evaluation on one segment ------------------------------------------------
-    def _series(self, seg, j):
-        """Coefficient arrays (x, ẋ, F, F_c) in u on intervals j, or None (no series)."""
-        if seg.A is None or (seg.law is not None and seg.law.bv1 != 0.0):
+    def _series(self, i: int, j=None):
+        """Coefficient arrays (x, ẋ, F_e, F_c) in u on intervals j (all when None) of
+        segment i, or None where the segment has no series (all intervals: cached)."""
+        if j is None:
+            if i not in self._full:
+                seg = self.segs[i]
+                self._full[i] = self._build_series(seg, np.arange(len(seg.t) - 1))
+            return self._full[i]
+        if i in self._full:
+            full = self._full[i]
+            return None if full is None else {k: c[j] for k, c in full.items()}
+        return self._build_series(self.segs[i], np.asarray(j, dtype=int))
+
+    @staticmethod
+    def _build_series(seg, j):
+        if len(seg.t) < 2 or seg.A is None or (seg.law is not None and seg.law.bv1 != 0.0):
             return None
         s = seg.series(j)
         if s is None:
@@ -124,7 +141,8 @@ class DenseRefiner:
         cf = seg.ke * cx + seg.be * cv
         law = seg.law
         if law is not None:
-            cc = (law.kx + law.kF * seg.ke) * cx + (law.kv + law.kF * seg.be - law.bv0) * cv
+            gx, gv = _gains(seg)
+            cc = gx * cx + gv * cv
             off = shifted_offset(law.offset, seg.t[j], seg.t[j + 1] - seg.t[j])
             cc[:, :off.shape[1]] += off
         else:
@@ -145,9 +163,43 @@ class DenseRefiner:
         return {"x": x.reshape(shape), "xdot": v.reshape(shape), "force": f.reshape(shape),
                 "command": np.broadcast_to(c, t.shape).reshape(shape)}
 
+    def _at(self, i, j, u, keys=("x", "xdot", "force", "command")):
+        """Outputs ``keys`` at local times u (len(j), q) of intervals j of segment i."""
+        ser = self._series(i, j)
+        if ser is None:
+            return self._values(self.segs[i], j, u)
+        return {k: poly_eval(ser[k], u) for k in keys}
+
+    def _node_values(self, i):
+        """Outputs at the Gauss–Legendre nodes of every interval of segment i (cached)."""
+        if i not in self._nodes:
+            seg = self.segs[i]
+            n = len(seg.t)
+            xv = None
+            if seg.A is not None and (seg.law is None or seg.law.bv1 == 0.0):
+                xv = seg.at_fractions(_NODES)
+            if xv is None:
+                self._nodes[i] = self._values(seg, np.arange(n - 1), np.broadcast_to(_NODES, (n - 1, 5)))
+            else:
+                x, v = xv
+                law = seg.law
+                if law is None:                  # the held command of each interval
+                    held = seg.command[:-1] if seg.command is not None else seg.z[:-1, 2]
+                    c = np.broadcast_to(held[:, None], x.shape)
+                else:                            # F_c = p(t) + g_x x + g_v ẋ (linear law)
+                    gx, gv = _gains(seg)
+                    tn = seg.t[:-1, None] + _NODES * (seg.t[1:] - seg.t[:-1])[:, None]
+                    c = gx * x + gv * v
+                    for k, ck in enumerate(law.offset):
+                        c += ck * tn ** k if k else ck
+                self._nodes[i] = {"x": x, "xdot": v, "force": seg.ke * x + seg.be * v, "command": c}
+        return self._nodes[i]
+
     # ---- extrema ----------------------------------------------------------------
-    def extrema(self, prev, peak, nxt, key: str, sign: float) -> tuple[np.ndarray, np.ndarray]:
-        """(t [s], value) of the extremum of ``key`` around each grid peak.
+    def extrema(self, prev, peak, nxt, key, sign) -> tuple[np.ndarray, np.ndarray]:
+        """(t [s], value) of the extremum of ``key`` (``"x"`` or ``"force"``) around each
+        grid peak: a maximum where ``sign`` is +1, a minimum where it is −1 (one key and
+        sign per peak, or one for all).
 
         For each peak row p (neighbours ``prev``, ``nxt`` on the de-duplicated grid),
         every segment owning one of the three rows contributes the extremum of its own
@@ -155,6 +207,8 @@ class DenseRefiner:
         """
         log = self.log
         npk = len(peak)
+        key = np.broadcast_to(np.asarray(key), (npk,))
+        sign = np.broadcast_to(np.asarray(sign, dtype=float), (npk,))
         best_t, best_v = log.t[peak].astype(float), np.full(npk, -math.inf)
         owners = log.piece[np.stack([prev, peak, nxt])]
         tlo, thi = log.t[prev], log.t[nxt]
@@ -166,29 +220,27 @@ class DenseRefiner:
             ids, lo, hi = ids[keep], lo[keep], hi[keep]
             if len(ids) == 0:
                 continue
-            t, v = self._segment_extrema(seg, lo, hi, key, sign)
-            better = sign * v > best_v[ids]
-            best_t[ids[better]], best_v[ids[better]] = t[better], sign * v[better]
+            t, v = self._segment_extrema(o, lo, hi, key[ids], sign[ids])
+            better = v > best_v[ids]
+            best_t[ids[better]], best_v[ids[better]] = t[better], v[better]
         return best_t, sign * best_v
 
-    def _segment_extrema(self, seg, lo, hi, key, sign):
-        """Best (t, value) of sign·key over [lo, hi] on one segment: the ends of every grid
-        interval in the range and its interior stationary points (Newton on the series)."""
+    def _segment_extrema(self, i, lo, hi, key, sign):
+        """Best (t, sign·key) over [lo, hi] on one segment: the ends of every grid interval
+        in the range and its interior stationary points (Halley on the series)."""
+        seg = self.segs[i]
         n = len(seg.t)
         if n < 2:
-            return lo.copy(), np.full(len(lo), float(seg.grid_outputs()[key][0]))
+            g = seg.grid_outputs()
+            return lo.copy(), sign * np.where(key == "x", g["x"][0], g["force"][0])
         ja = np.clip(np.searchsorted(seg.t, lo, side="right") - 1, 0, n - 2)
         jb = np.clip(np.searchsorted(seg.t, hi, side="left") - 1, ja, n - 2)
         count = jb - ja + 1
         task = np.repeat(np.arange(len(lo)), count)
         j = ja[task] + np.arange(len(task)) - np.repeat(np.cumsum(count) - count, count)
-        ser = self._series(seg, j)
+        ser = self._series(i, j)
         if ser is None:
-            return self._brent_extrema(seg, lo, hi, key, sign)
-        dt = seg.t[j + 1] - seg.t[j]
-        dt = np.where(dt > 0, dt, 1.0)
-        ua = np.clip((np.maximum(lo[task], seg.t[j]) - seg.t[j]) / dt, 0.0, 1.0)
-        ub = np.clip((np.minimum(hi[task], seg.t[j + 1]) - seg.t[j]) / dt, ua, 1.0)
+            return self._brent_extrema(i, lo, hi, key, sign)
         jumps = self._jumps(seg, j, ser)
         if jumps.any():
             # the state jumps inside the range (speed mode follows v_r exactly): the
@@ -196,26 +248,33 @@ class DenseRefiner:
             rough = np.zeros(len(lo), dtype=bool)
             rough[task[jumps]] = True
             out_t, out_v = np.empty(len(lo)), np.empty(len(lo))
-            out_t[rough], out_v[rough] = self._brent_extrema(seg, lo[rough], hi[rough], key, sign)
-            if (~rough).any():
-                out_t[~rough], out_v[~rough] = self._segment_extrema(seg, lo[~rough], hi[~rough], key, sign)
+            out_t[rough], out_v[rough] = self._brent_extrema(i, lo[rough], hi[rough], key[rough], sign[rough])
+            smooth = ~rough
+            if smooth.any():
+                out_t[smooth], out_v[smooth] = self._segment_extrema(i, lo[smooth], hi[smooth], key[smooth],
+                                                                     sign[smooth])
             return out_t, out_v
-        c = ser[key]
+        dt = seg.t[j + 1] - seg.t[j]
+        dt = np.where(dt > 0, dt, 1.0)
+        ua = np.clip((np.maximum(lo[task], seg.t[j]) - seg.t[j]) / dt, 0.0, 1.0)
+        ub = np.clip((np.minimum(hi[task], seg.t[j + 1]) - seg.t[j]) / dt, ua, 1.0)
+        c = np.where((key[task] == "x")[:, None], ser["x"], ser["force"]) * sign[task][:, None]
         d = c[:, 1:] * np.arange(1, c.shape[1])
+        ends = poly_eval(np.concatenate([d, d]), np.concatenate([ua, ub]))
+        inner = (ends[:len(j)] > 0.0) & (ends[len(j):] < 0.0)
         cand_u = [ua, ub]
-        inner = (sign * poly_eval(d, ua) > 0.0) & (sign * poly_eval(d, ub) < 0.0)
         if inner.any():
             ui = ua.copy()
             ui[inner] = poly_root(d[inner], ua[inner], ub[inner])
             cand_u.append(ui)
         U = np.stack(cand_u, axis=1)
-        V = sign * poly_eval(c, U)
+        V = poly_eval(c, U)
         k = np.argmax(V, axis=1)
         rows = np.arange(len(j))
         tv, vv = seg.t[j] + U[rows, k] * dt, V[rows, k]
         order = np.lexsort((-vv, task))                    # best interval of each range first
         first = order[np.concatenate(([True], task[order][1:] != task[order][:-1]))]
-        return tv[first], sign * vv[first]
+        return tv[first], vv[first]
 
     @staticmethod
     def _jumps(seg, j, ser) -> np.ndarray:
@@ -226,27 +285,30 @@ class DenseRefiner:
         dv = np.abs(ser["xdot"].sum(axis=1) - z1[:, 1]) / scale[1]
         return (dx > 1e-9) | (dv > 1e-9)
 
-    def _brent_extrema(self, seg, lo, hi, key, sign):
+    def _brent_extrema(self, i, lo, hi, key, sign):
         """Bounded Brent search (scipy's ``fminbound``) of sign·key on [lo, hi] of one
-        segment, plus both ends: the best of the three."""
+        segment, plus both ends: the best (t, sign·key) of the three."""
         from scipy.optimize import minimize_scalar
-        f = self._scalar(seg, key, sign)
+        funcs: dict = {}
         out_t, out_v = np.empty(len(lo)), np.empty(len(lo))
-        for i, (ta, tb) in enumerate(zip(lo.tolist(), hi.tolist())):
+        for r, (ta, tb, k, sg) in enumerate(zip(lo.tolist(), hi.tolist(), key.tolist(), sign.tolist())):
+            f = funcs.get((k, sg))
+            if f is None:
+                f = funcs[(k, sg)] = self._scalar(i, k, sg)
             cands = [(ta, -f(ta)), (tb, -f(tb))]
             if tb > ta:
                 res = minimize_scalar(f, bounds=(ta, tb), method="bounded",
                                       options={"xatol": 1e-12 * max(1.0, abs(tb)), "maxiter": 200})
                 cands.append((float(res.x), -float(res.fun)))
-            out_t[i], v = max(cands, key=lambda c: c[1])
-            out_v[i] = sign * v
+            out_t[r], out_v[r] = max(cands, key=lambda c: c[1])
         return out_t, out_v
 
-    def _scalar(self, seg, key, sign):
+    def _scalar(self, i, key, sign):
         """−sign·key(t) for one t on the segment's own dense evaluator (the interval is
         chosen as :meth:`~semidamp.sim.result.Segment.state` does: right limits)."""
+        seg = self.segs[i]
         n = len(seg.t)
-        ser = self._series(seg, np.arange(n - 1)) if n > 1 else None
+        ser = self._series(i)
         if ser is None:
             return lambda t: -sign * float(seg.sample(t)[key][0])
         coef = (-sign * ser[key][:, ::-1]).tolist()          # descending, for Horner
@@ -271,7 +333,7 @@ class DenseRefiner:
         if n < 2 or tb <= ta:
             return tb
         j = np.array([min(max(int(np.searchsorted(seg.t, ta, side="right")) - 1, 0), n - 2)])
-        ser = self._series(seg, j)
+        ser = self._series(piece, j)
         if ser is None:
             from scipy.optimize import brentq
 
@@ -294,63 +356,64 @@ class DenseRefiner:
         return float(seg.t[j[0]] + poly_root(c, ua, ub)[0] * dt)
 
     # ---- integrals --------------------------------------------------------------
-    def integral(self, kind: str, fd: float, t_from: float = -math.inf) -> float:
-        """∫|F_c ẋ| dt (``"energy"``) or ∫(F_e − F_d)² dt (``"sqerr"``) from ``t_from`` [s]."""
-        total = 0.0
+    def integrals(self, fd: float, t_from: float | None = None) -> tuple[float, float | None]:
+        """∫|F_c ẋ| dt over the run [J] and ∫(F_e − F_d)² dt from ``t_from`` [N²·s]
+        (None when ``t_from`` is None)."""
+        energy, sq = 0.0, None if t_from is None else 0.0
         log = self.log
+        gx = log.command * log.xdot
         for i, seg in enumerate(self.segs):
             n = len(seg.t)
-            if n < 2 or seg.t1 <= t_from:
+            if n < 2:
                 continue
-            j = np.arange(n - 1)
-            dt = np.diff(seg.t)
-            ser = self._series(seg, j)
-            d = self._at(seg, j, ser, np.broadcast_to(_NODES, (n - 1, 5)))
-            vals, signed = _integrand(kind, d, fd)
-            ok = seg.t[j][:, None] + _NODES * dt[:, None] >= t_from
-            ok = ok.all(axis=1)
-            plain = ok
-            if kind == "energy":
-                r = self.start[i] + j
-                gx = log.command * log.xdot
-                s = np.sign(np.column_stack([gx[r], signed, gx[r + 1]]))
-                plain = ok & ~((s.max(axis=1) > 0) & (s.min(axis=1) < 0))
-            w = _WEIGHTS * dt[:, None]
-            total += float((vals[plain] * w[plain]).sum())
+            dt = seg.t[1:] - seg.t[:-1]
+            nv = self._node_values(i)
+            p = nv["command"] * nv["xdot"]
+            r = self.start[i]                    # a sign change among the ends and nodes
+            left, right = gx[r:r + n - 1], gx[r + 1:r + n]
+            hi = np.maximum(np.maximum(left, right), p.max(axis=1))
+            lo = np.minimum(np.minimum(left, right), p.min(axis=1))
+            plain = ~((hi > 0) & (lo < 0))
+            energy += float(np.dot(np.abs(p) @ _WEIGHTS * dt, plain))
             split = np.flatnonzero(~plain)
             if len(split):
-                sub = None if ser is None else {k: c[split] for k, c in ser.items()}
-                total += self._split(seg, split, sub, kind, fd, t_from)
-        return total
+                energy += self._split(i, split, "energy", fd, -math.inf)
+            if sq is None or seg.t1 <= t_from:
+                continue
+            e = nv["force"] - fd
+            w = (e * e) @ _WEIGHTS * dt
+            if seg.t0 + _NODES[0] * dt[0] >= t_from:
+                sq += float(w.sum())
+                continue
+            ok = (seg.t[:-1, None] + _NODES * dt[:, None] >= t_from).all(axis=1)
+            sq += float(np.dot(w, ok))
+            if not ok.all():
+                sq += self._split(i, np.flatnonzero(~ok), "sqerr", fd, t_from)
+        return energy, sq
 
-    def _at(self, seg, j, ser, u):
-        if ser is None:
-            return self._values(seg, j, u)
-        return {k: poly_eval(c, u) for k, c in ser.items()}
-
-    def _split(self, seg, j, ser, kind, fd, t_from) -> float:
-        """Integral over intervals j, cut at the sign changes of the integrand."""
+    def _split(self, i, j, kind, fd, t_from) -> float:
+        """Integral over intervals j of segment i, cut at the sign changes of the integrand."""
+        seg = self.segs[i]
+        keys = ("command", "xdot") if kind == "energy" else ("force",)
         dt = seg.t[j + 1] - seg.t[j]
         ua = np.clip((t_from - seg.t[j]) / dt, 0.0, None) if math.isfinite(t_from) else np.zeros(len(j))
         live = ua < 1.0
         j, dt, ua = j[live], dt[live], ua[live]
-        if ser is not None:
-            ser = {k: c[live] for k, c in ser.items()}
         U = ua[:, None] + (1.0 - ua[:, None]) * _PROBES
-        d = self._at(seg, j, ser, U)
+        d = self._at(i, j, U, keys)
         signed = _integrand(kind, d, fd)[1]
         r, g = np.nonzero(signed[:, :-1] * signed[:, 1:] < 0)
         cuts = [(np.arange(len(j)), ua), (np.arange(len(j)), np.ones(len(j)))]
         if len(r):
             lo, hi = U[r, g], U[r, g + 1]
+            ser = self._series(i, j[r])
             if ser is None:
                 def f(u):
                     return _integrand(kind, self._values(seg, j[r], u[:, None]), fd)[1][:, 0]
                 root = illinois(f, lo, hi, signed[r, g], signed[r, g + 1])
             else:                                   # the factor of F_c·ẋ that changes sign
-                cc, cv = ser["command"][r], ser["xdot"][r]
                 first = d["command"][r, g] * d["command"][r, g + 1] < 0
-                root = poly_root(np.where(first[:, None], cc, cv), lo, hi)
+                root = poly_root(np.where(first[:, None], ser["command"], ser["xdot"]), lo, hi)
             cuts.append((r, root))
         rows = np.concatenate([c[0] for c in cuts])
         us = np.concatenate([c[1] for c in cuts])
@@ -361,10 +424,15 @@ class DenseRefiner:
         width = b - a
         keep = width > 0
         a, width, rr = a[keep], width[keep], rr[keep]
-        d = self._at(seg, j[rr], None if ser is None else {k: c[rr] for k, c in ser.items()},
-                     a[:, None] + width[:, None] * _NODES)
-        vals = _integrand(kind, d, fd)[0]
+        vals = _integrand(kind, self._at(i, j[rr], a[:, None] + width[:, None] * _NODES, keys), fd)[0]
         return float(((vals * _WEIGHTS).sum(axis=1) * width * dt[rr]).sum())
+
+
+def _gains(seg) -> tuple[float, float]:
+    """g_x, g_v of a linear law on a segment: F_c = p(t) + g_x x + g_v ẋ with the force
+    F = k_e x + b_e ẋ fed back (eqs. 3, 9)."""
+    law = seg.law
+    return law.kx + law.kF * seg.ke, law.kv + law.kF * seg.be - law.bv0
 
 
 def _integrand(kind: str, d: dict, fd: float):

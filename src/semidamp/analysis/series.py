@@ -14,6 +14,8 @@ __all__ = ["poly_eval", "poly_root", "illinois", "shifted_offset", "prominent_pe
 
 #: Local-variable tolerance of the root finders (u is of order 1).
 U_TOL = 1e-15
+#: A Halley step this small is the last one: the error after it is of order step³.
+HALLEY_ACCEPT = 1e-7
 
 
 def poly_eval(c: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -30,29 +32,33 @@ def poly_eval(c: np.ndarray, u: np.ndarray) -> np.ndarray:
     Returns
     -------
     ndarray, shape of u
+
+    Notes
+    -----
+    Sums c_k u^k with the powers formed by repeated products: for |u| <= 1 and
+    coefficients that fall off like a Taylor series this is as accurate as Horner's
+    rule, and a few whole-array operations instead of one per coefficient.
     """
     u = np.asarray(u, dtype=float)
+    m = c.shape[1]
     if u.ndim == 2 and u.shape[0] > 1 and u.strides[0] == 0:
-        return c @ np.vander(u[0], c.shape[1], increasing=True).T
+        return c @ np.vander(u[0], m, increasing=True).T
+    pw = np.empty(u.shape + (m,))
+    pw[..., 0] = 1.0
+    if m > 1:
+        pw[..., 1:] = u[..., None]
+        np.cumprod(pw, axis=-1, out=pw)
     if u.ndim == 2:
-        acc = np.repeat(c[:, -1:], u.shape[1], axis=1)
-        for k in range(c.shape[1] - 2, -1, -1):
-            acc *= u
-            acc += c[:, k:k + 1]
-        return acc
-    acc = c[:, -1].copy()
-    for k in range(c.shape[1] - 2, -1, -1):
-        acc *= u
-        acc += c[:, k]
-    return acc
+        return np.einsum("nk,nqk->nq", c, pw)
+    return np.einsum("nk,nk->n", c, pw)
 
 
 def poly_root(c: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_iter: int = 100) -> np.ndarray:
     """A root of each row's polynomial in [lo, hi], where it changes sign.
 
-    Safeguarded Newton iteration: a Newton step that leaves the bracket is replaced
-    by bisection, and the bracket shrinks at every step, so it converges for any
-    sign change; near a simple root it converges quadratically.
+    Safeguarded Halley iteration (cubic convergence near a simple root) from the
+    regula-falsi point: a step that leaves the bracket is replaced by bisection and
+    the bracket shrinks at every step, so it converges for any sign change.
 
     Parameters
     ----------
@@ -66,28 +72,37 @@ def poly_root(c: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_iter: int = 100
     Returns
     -------
     ndarray, shape (N,)
-        Roots to |Δu| <= 1e-15.
+        Roots, to rounding.
     """
+    n, m = c.shape
     lo, hi = np.array(lo, dtype=float), np.array(hi, dtype=float)
-    d = c[:, 1:] * np.arange(1, c.shape[1])
-    glo, ghi = poly_eval(c, lo), poly_eval(c, hi)
+    k = np.arange(m, dtype=float)
+    stack = np.zeros((3 * n, m))                            # p, p', p'' row blocks
+    stack[:n] = c
+    stack[n:2 * n, :-1] = c[:, 1:] * k[1:]
+    stack[2 * n:, :-2] = c[:, 2:] * (k[2:] * k[1:-1])
+    ends = poly_eval(np.concatenate([c, c]), np.concatenate([lo, hi]))
+    glo, ghi = ends[:n], ends[n:]
     slo = np.sign(glo)
     with np.errstate(divide="ignore", invalid="ignore"):
         u = lo - glo * (hi - lo) / (ghi - glo)
     u = np.where(np.isfinite(u) & (u >= lo) & (u <= hi), u, 0.5 * (lo + hi))
+    done = (glo == 0.0) | (ghi == 0.0)
     u = np.where(glo == 0.0, lo, np.where(ghi == 0.0, hi, u))
     for _ in range(max_iter):
-        g, dg = poly_eval(c, u), poly_eval(d, u)
-        same = np.sign(g) == slo
-        lo, hi = np.where(same, u, lo), np.where(same, hi, u)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            step = g / dg
-        un = u - step
-        ok = np.isfinite(un) & (un >= lo) & (un <= hi)
-        done = (g == 0.0) | (ok & (np.abs(step) <= U_TOL))
-        u = np.where(g == 0.0, u, np.where(ok, un, 0.5 * (lo + hi)))
         if done.all():
             break
+        val = poly_eval(stack, np.concatenate([u, u, u]))
+        g, g1, g2 = val[:n], val[n:2 * n], val[2 * n:]
+        same = np.sign(g) == slo
+        lo, hi = np.where(same, u, lo), np.where(same, hi, u)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            step = 2.0 * g * g1 / (2.0 * g1 * g1 - g * g2)
+        un = u - step
+        ok = np.isfinite(un) & (un >= lo) & (un <= hi)
+        new = np.where(g == 0.0, u, np.where(ok, un, 0.5 * (lo + hi)))
+        u = np.where(done, u, new)
+        done |= (g == 0.0) | (ok & (np.abs(step) <= HALLEY_ACCEPT))
     return u
 
 

@@ -143,20 +143,59 @@ class Segment:
         order = self.taylor_order(float(dt.max())) if len(j) else 1
         if order is None:
             return None
-        rows = self._rows.get(order)
-        if rows is None:                         # rows 0 and 1 of A^k / k!
-            m = self.A.shape[0]
-            rows = np.zeros((order + 1, 2, m))
-            rows[0, 0, 0] = rows[0, 1, 1] = 1.0
-            for k in range(1, order + 1):
-                rows[k] = rows[k - 1] @ self.A / k
-            rows = self._rows[order] = (rows[:, 0, :].T.copy(), rows[:, 1, :].T.copy())
+        rows = self._taylor_rows(order)
         powers = np.empty((len(j), order + 1))
         powers[:, 0] = 1.0
         powers[:, 1:] = dt[:, None]
         np.cumprod(powers, axis=1, out=powers)
         z = self.z[j]
         return (z @ rows[0]) * powers, (z @ rows[1]) * powers
+
+    def at_fractions(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """x [m] and ẋ [m/s] at fractions u of every grid interval, shape (n − 1, len(u)).
+
+        A few matrix products for all intervals: the series is summed once for the
+        common interval length h (that of the middle interval), and an interval of
+        length h(1 + ε) is corrected to first order in ε (error ~ (ε h)², below
+        rounding for |ε| <= 1e-6, which covers the rounding spread of a grid
+        t₀ + k h); other lengths are summed exactly. None where :meth:`series` is.
+        """
+        u = np.asarray(u, dtype=float)
+        dt = self.t[1:] - self.t[:-1]
+        if len(dt) == 0:
+            return np.zeros((0, len(u))), np.zeros((0, len(u)))
+        h = float(dt[len(dt) // 2])
+        order = self.taylor_order(max(float(dt.max()), h))
+        if order is None or h <= 0.0:
+            return None
+        rows = self._taylor_rows(order)
+        s = u * h
+        pw = np.vander(s, order + 1, increasing=True)                      # (q, K+1)
+        acc_rows = rows[1][:, 1:] * np.arange(1, order + 1)                 # d ẋ/ds coefficients
+        z = self.z[:-1]
+        x, v, a = z @ (rows[0] @ pw.T), z @ (rows[1] @ pw.T), z @ (acc_rows @ pw[:, :-1].T)
+        eps = dt / h - 1.0
+        es = eps[:, None] * s
+        x += es * v
+        v += es * a
+        far = np.flatnonzero(np.abs(eps) > 1e-6)
+        if len(far):
+            cx, cv = self.series(far)
+            up = np.vander(u, cx.shape[1], increasing=True).T
+            x[far], v[far] = cx @ up, cv @ up
+        return x, v
+
+    def _taylor_rows(self, order: int) -> tuple[np.ndarray, np.ndarray]:
+        """Rows 0 and 1 of A^k / k!, k = 0..order, as (m, order + 1) arrays (cached)."""
+        rows = self._rows.get(order)
+        if rows is None:
+            m = self.A.shape[0]
+            r = np.zeros((order + 1, 2, m))
+            r[0, 0, 0] = r[0, 1, 1] = 1.0
+            for k in range(1, order + 1):
+                r[k] = r[k - 1] @ self.A / k
+            rows = self._rows[order] = (r[:, 0, :].T.copy(), r[:, 1, :].T.copy())
+        return rows
 
     def outputs(self, t, x, v, held=None, j=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Contact force F_e [N], command F_c [N] and b_v [N·s/m] at given states."""
