@@ -47,12 +47,10 @@ def cmd_scenarios(args) -> int:
 
 
 def write_log(result, path: str) -> None:
-    """Write ``t,x,xdot,force,command,mode,in_contact`` (SI units) to a CSV file."""
-    import numpy as np
-    cols = result.to_columns()
-    data = np.column_stack([np.asarray(v, dtype=float) for v in cols.values()])
-    np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="",
-               fmt=["%.17g"] * 5 + ["%d", "%d"])
+    """Write the run's log CSV: ``t,x,xdot,force,command,mode,in_contact`` (SI units), then
+    ``k_hat,b_hat,x_fd`` when an estimator ran (see :meth:`semidamp.results.Log.to_csv`)."""
+    from .results import as_log
+    as_log(result).to_csv(path)
 
 
 def cmd_simulate(args) -> int:
@@ -91,42 +89,19 @@ def cmd_simulate(args) -> int:
     return EXIT_OK if result.success else EXIT_FAILED_RUN
 
 
-REQUIRED_COLUMNS = ("t", "x", "xdot", "force")
+def read_log(path: str):
+    """Read a log CSV (see :func:`semidamp.results.read_csv`).
 
-
-def read_log(path: str) -> tuple[dict[str, list[float]], int]:
-    """Read the numeric columns t, x, xdot, force of a log CSV.
-
-    Returns the columns and the number of rows skipped (non-numeric, NaN or short).
-    Raises :class:`UsageError` for a missing file or column.
+    Returns the :class:`~semidamp.results.Log` and the number of rows skipped
+    (non-numeric, NaN or short). Raises :class:`UsageError` for a missing file or column.
     """
-    import csv
-    import math
+    from .results import read_csv
     try:
-        fh = open(path, newline="")
+        return read_csv(path)
     except OSError as exc:
         raise UsageError(f"{path}: {exc.strerror}") from None
-    with fh:
-        reader = csv.reader(fh)
-        header = [h.strip() for h in next(reader, [])]
-        for col in REQUIRED_COLUMNS:
-            if col not in header:
-                raise UsageError(f"{path}: missing column {col!r} (need {', '.join(REQUIRED_COLUMNS)})")
-        idx = [header.index(c) for c in REQUIRED_COLUMNS]
-        cols: dict[str, list[float]] = {c: [] for c in REQUIRED_COLUMNS}
-        skipped = 0
-        for row in reader:
-            try:
-                vals = [float(row[i]) for i in idx]
-            except (ValueError, IndexError):
-                skipped += 1
-                continue
-            if not all(math.isfinite(v) for v in vals):
-                skipped += 1
-                continue
-            for c, v in zip(REQUIRED_COLUMNS, vals):
-                cols[c].append(v)
-    return cols, skipped
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
 
 
 def cmd_estimate(args) -> int:
@@ -134,10 +109,10 @@ def cmd_estimate(args) -> int:
     if args.method not in LEARNING_METHODS:
         raise UsageError(f"--method={args.method!r}: must be one of {', '.join(LEARNING_METHODS)}")
     _check_writable(args.plot, "--plot")
-    cols, skipped = read_log(args.log)
+    log, skipped = read_log(args.log)
     est = make_estimator(args.method)
     used, hist = 0, []
-    for t, x, v, f in zip(cols["t"], cols["x"], cols["xdot"], cols["force"]):
+    for t, x, v, f in zip(log.t.tolist(), log.x.tolist(), log.xdot.tolist(), log.force.tolist()):
         contact = f > args.contact_force if args.contact_force is not None else x > 0.0
         if not contact:
             continue
@@ -205,7 +180,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override a configuration key (repeatable), e.g. controller.kp2=50")
     s.add_argument("--json", action="store_true", help="print exactly one JSON object")
     s.add_argument("--plot", metavar="FILE.png", help="save position/force/damping plots")
-    s.add_argument("--log", metavar="FILE.csv", help="write t,x,xdot,force,command,mode,in_contact")
+    s.add_argument("--log", metavar="FILE.csv",
+                   help="write t,x,xdot,force,command,mode,in_contact (and k_hat,b_hat,x_fd when learning)")
     s.set_defaults(func=cmd_simulate)
 
     s = sub.add_parser("estimate", help="estimate k_e and b_e from a recorded log (t,x,xdot,force)")

@@ -22,12 +22,13 @@ from bisect import bisect_right
 
 import numpy as np
 
-from ..sim.result import gauss_legendre
 from .series import illinois, poly_eval, poly_root, shifted_offset
 
 __all__ = ["DenseRefiner", "SampleRefiner", "make_refiner"]
 
-_NODES, _WEIGHTS = gauss_legendre(5)
+_GL = np.polynomial.legendre.leggauss(5)
+#: 5-point Gauss–Legendre nodes in [0, 1] and weights summing to 1.
+_NODES, _WEIGHTS = (_GL[0] + 1.0) / 2.0, _GL[1] / 2.0
 _PROBES = np.linspace(0.0, 1.0, 9)
 
 
