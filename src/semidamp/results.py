@@ -17,6 +17,7 @@ change sign).
 from __future__ import annotations
 
 import csv
+import io
 import math
 import os
 from dataclasses import dataclass, field, fields, replace
@@ -192,30 +193,54 @@ def read_csv(path) -> tuple[Log, int]:
         A required column is missing (the message names it).
     """
     with open(path, newline="") as fh:
-        reader = csv.reader(fh)
-        header = [h.strip() for h in next(reader, [])]
-        for col in REQUIRED_COLUMNS:
-            if col not in header:
-                raise ValueError(f"{path}: missing column {col!r} (need {', '.join(REQUIRED_COLUMNS)})")
-        names = [c for c in REQUIRED_COLUMNS + _OPTIONAL if c in header]
-        idx = [header.index(c) for c in names]
-        nreq = len(REQUIRED_COLUMNS)
-        rows, skipped = [], 0
-        for row in reader:
-            try:
-                req = [float(row[i]) for i in idx[:nreq]]
-            except (ValueError, IndexError):
-                skipped += 1
-                continue
-            if not all(math.isfinite(v) for v in req):
-                skipped += 1
-                continue
-            rows.append(req + [_float_or_nan(row, i) for i in idx[nreq:]])
-    data = np.array(rows, dtype=float).reshape(-1, len(names))
+        text = fh.read()
+    reader = csv.reader(io.StringIO(text))
+    header = [h.strip() for h in next(reader, [])]
+    for col in REQUIRED_COLUMNS:
+        if col not in header:
+            raise ValueError(f"{path}: missing column {col!r} (need {', '.join(REQUIRED_COLUMNS)})")
+    names = [c for c in REQUIRED_COLUMNS + _OPTIONAL if c in header]
+    idx = [header.index(c) for c in names]
+    data, skipped = _fast_rows(text, len(header), idx), 0
+    if data is None:                             # some row is short, blank, text or NaN
+        data, skipped = _robust_rows(reader, idx)
     cols: dict[str, Any] = {c: data[:, k] for k, c in enumerate(names)}
     if "in_contact" in cols:
         cols["in_contact"] = cols["in_contact"] > 0.5
     return Log(**cols), skipped
+
+
+def _fast_rows(text: str, width: int, idx: list[int]) -> np.ndarray | None:
+    """All rows at once with NumPy's parser, or None unless every row is complete,
+    numeric and finite in the required columns."""
+    body = text.split("\n", 1)[1] if "\n" in text else ""
+    if "\n\n" in body.replace("\r", "") or not body.strip():
+        return None
+    try:
+        data = np.loadtxt(io.StringIO(body), delimiter=",", ndmin=2, dtype=float)
+    except ValueError:
+        return None
+    nreq = len(REQUIRED_COLUMNS)
+    if data.shape[1] != width or not np.isfinite(data[:, idx[:nreq]]).all():
+        return None
+    return data[:, idx]
+
+
+def _robust_rows(reader, idx: list[int]) -> tuple[np.ndarray, int]:
+    """Row by row, skipping those with a missing, non-numeric or non-finite required value."""
+    nreq = len(REQUIRED_COLUMNS)
+    rows, skipped = [], 0
+    for row in reader:
+        try:
+            req = [float(row[i]) for i in idx[:nreq]]
+        except (ValueError, IndexError):
+            skipped += 1
+            continue
+        if not all(math.isfinite(v) for v in req):
+            skipped += 1
+            continue
+        rows.append(req + [_float_or_nan(row, i) for i in idx[nreq:]])
+    return np.array(rows, dtype=float).reshape(-1, len(idx)), skipped
 
 
 def _float_or_nan(row, i) -> float:

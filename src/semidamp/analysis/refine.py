@@ -22,7 +22,7 @@ from bisect import bisect_right
 
 import numpy as np
 
-from .series import illinois, poly_eval, poly_root, shifted_offset
+from .series import U_TOL, illinois, poly_eval, poly_root, shifted_offset
 
 __all__ = ["DenseRefiner", "SampleRefiner", "make_refiner"]
 
@@ -116,30 +116,30 @@ class DenseRefiner:
         self.start = np.concatenate(([0], np.cumsum(lens)[:-1]))
         self._full: dict[int, dict | None] = {}
         self._nodes: dict[int, dict] = {}
+        self._scale: tuple[float, float] | None = None
 
     # ---- evaluation on one segment ------------------------------------------------
-    def _series(self, i: int, j=None):
-        """Coefficient arrays (x, ẋ, F_e, F_c) in u on intervals j (all when None) of
-        segment i, or None where the segment has no series (all intervals: cached)."""
+    def _series(self, i: int, j=None, command: bool = False):
+        """Coefficient arrays (x, ẋ, F_e and, if asked, F_c) in u on intervals j (all when
+        None: cached) of segment i, or None where the segment has no series."""
         if j is None:
             if i not in self._full:
                 seg = self.segs[i]
-                self._full[i] = self._build_series(seg, np.arange(len(seg.t) - 1))
+                self._full[i] = self._build_series(seg, np.arange(len(seg.t) - 1), command)
             return self._full[i]
-        if i in self._full:
-            full = self._full[i]
-            return None if full is None else {k: c[j] for k, c in full.items()}
-        return self._build_series(self.segs[i], np.asarray(j, dtype=int))
+        return self._build_series(self.segs[i], np.asarray(j, dtype=int), command)
 
     @staticmethod
-    def _build_series(seg, j):
+    def _build_series(seg, j, command):
         if len(seg.t) < 2 or seg.A is None or (seg.law is not None and seg.law.bv1 != 0.0):
             return None
         s = seg.series(j)
         if s is None:
             return None
         cx, cv = s
-        cf = seg.ke * cx + seg.be * cv
+        out = {"x": cx, "xdot": cv, "force": seg.ke * cx + seg.be * cv}
+        if not command:
+            return out
         law = seg.law
         if law is not None:
             gx, gv = _gains(seg)
@@ -149,7 +149,8 @@ class DenseRefiner:
         else:
             cc = np.zeros_like(cx)
             cc[:, 0] = seg.command[j] if seg.command is not None else seg.z[j, 2]
-        return {"x": cx, "xdot": cv, "force": cf, "command": cc}
+        out["command"] = cc
+        return out
 
     def _values(self, seg, j, u):
         """Outputs at local times u (shape (len(j), q)) of intervals j, by the segment's
@@ -164,15 +165,9 @@ class DenseRefiner:
         return {"x": x.reshape(shape), "xdot": v.reshape(shape), "force": f.reshape(shape),
                 "command": np.broadcast_to(c, t.shape).reshape(shape)}
 
-    def _at(self, i, j, u, keys=("x", "xdot", "force", "command")):
-        """Outputs ``keys`` at local times u (len(j), q) of intervals j of segment i."""
-        ser = self._series(i, j)
-        if ser is None:
-            return self._values(self.segs[i], j, u)
-        return {k: poly_eval(ser[k], u) for k in keys}
-
     def _node_values(self, i):
-        """Outputs at the Gauss–Legendre nodes of every interval of segment i (cached)."""
+        """Outputs at the Gauss–Legendre nodes of every interval of segment i, shape
+        (5, n − 1): one row per node, so that reductions over nodes are contiguous."""
         if i not in self._nodes:
             seg = self.segs[i]
             n = len(seg.t)
@@ -180,19 +175,26 @@ class DenseRefiner:
             if seg.A is not None and (seg.law is None or seg.law.bv1 == 0.0):
                 xv = seg.at_fractions(_NODES)
             if xv is None:
-                self._nodes[i] = self._values(seg, np.arange(n - 1), np.broadcast_to(_NODES, (n - 1, 5)))
+                d = self._values(seg, np.arange(n - 1), np.broadcast_to(_NODES, (n - 1, 5)))
+                self._nodes[i] = {k: np.ascontiguousarray(val.T) for k, val in d.items()}
             else:
                 x, v = xv
                 law = seg.law
                 if law is None:                  # the held command of each interval
                     held = seg.command[:-1] if seg.command is not None else seg.z[:-1, 2]
-                    c = np.broadcast_to(held[:, None], x.shape)
+                    c = np.broadcast_to(held, x.shape)
                 else:                            # F_c = p(t) + g_x x + g_v ẋ (linear law)
                     gx, gv = _gains(seg)
-                    tn = seg.t[:-1, None] + _NODES * (seg.t[1:] - seg.t[:-1])[:, None]
                     c = gx * x + gv * v
-                    for k, ck in enumerate(law.offset):
-                        c += ck * tn ** k if k else ck
+                    c += law.offset[0]
+                    if len(law.offset) > 1:              # p(t) − p₀ by Horner's rule
+                        tn = seg.t[:-1] + _NODES[:, None] * (seg.t[1:] - seg.t[:-1])
+                        acc = np.full_like(tn, law.offset[-1])
+                        for ck in law.offset[-2:0:-1]:
+                            acc *= tn
+                            acc += ck
+                        acc *= tn
+                        c += acc
                 self._nodes[i] = {"x": x, "xdot": v, "force": seg.ke * x + seg.be * v, "command": c}
         return self._nodes[i]
 
@@ -208,7 +210,7 @@ class DenseRefiner:
         """
         log = self.log
         npk = len(peak)
-        key = np.broadcast_to(np.asarray(key), (npk,))
+        key = np.broadcast_to(np.asarray(key) == "x", (npk,))          # True: x, False: F_e
         sign = np.broadcast_to(np.asarray(sign, dtype=float), (npk,))
         best_t, best_v = log.t[peak].astype(float), np.full(npk, -math.inf)
         owners = log.piece[np.stack([prev, peak, nxt])]
@@ -233,7 +235,7 @@ class DenseRefiner:
         n = len(seg.t)
         if n < 2:
             g = seg.grid_outputs()
-            return lo.copy(), sign * np.where(key == "x", g["x"][0], g["force"][0])
+            return lo.copy(), sign * np.where(key, g["x"][0], g["force"][0])
         ja = np.clip(np.searchsorted(seg.t, lo, side="right") - 1, 0, n - 2)
         jb = np.clip(np.searchsorted(seg.t, hi, side="left") - 1, ja, n - 2)
         count = jb - ja + 1
@@ -259,7 +261,7 @@ class DenseRefiner:
         dt = np.where(dt > 0, dt, 1.0)
         ua = np.clip((np.maximum(lo[task], seg.t[j]) - seg.t[j]) / dt, 0.0, 1.0)
         ub = np.clip((np.minimum(hi[task], seg.t[j + 1]) - seg.t[j]) / dt, ua, 1.0)
-        c = np.where((key[task] == "x")[:, None], ser["x"], ser["force"]) * sign[task][:, None]
+        c = np.where(key[task][:, None], ser["x"], ser["force"]) * sign[task][:, None]
         d = c[:, 1:] * np.arange(1, c.shape[1])
         ends = poly_eval(np.concatenate([d, d]), np.concatenate([ua, ub]))
         inner = (ends[:len(j)] > 0.0) & (ends[len(j):] < 0.0)
@@ -277,14 +279,15 @@ class DenseRefiner:
         first = order[np.concatenate(([True], task[order][1:] != task[order][:-1]))]
         return tv[first], vv[first]
 
-    @staticmethod
-    def _jumps(seg, j, ser) -> np.ndarray:
-        """True for the intervals j whose end state (x, ẋ) differs from the next grid row."""
+    def _jumps(self, seg, j, ser) -> np.ndarray:
+        """True for the intervals j whose end state (x, ẋ) differs from the next grid row
+        (by more than 1e-9 of the largest |x|, |ẋ| of the run)."""
+        if self._scale is None:
+            self._scale = (float(np.max(np.abs(self.log.x))) + 1e-300, float(np.max(np.abs(self.log.xdot))) + 1e-300)
         z1 = seg.z[j + 1]
-        scale = np.max(np.abs(seg.z[:, :2]), axis=0) + 1e-300
-        dx = np.abs(ser["x"].sum(axis=1) - z1[:, 0]) / scale[0]
-        dv = np.abs(ser["xdot"].sum(axis=1) - z1[:, 1]) / scale[1]
-        return (dx > 1e-9) | (dv > 1e-9)
+        dx = np.abs(ser["x"].sum(axis=1) - z1[:, 0])
+        dv = np.abs(ser["xdot"].sum(axis=1) - z1[:, 1])
+        return (dx > 1e-9 * self._scale[0]) | (dv > 1e-9 * self._scale[1])
 
     def _brent_extrema(self, i, lo, hi, key, sign):
         """Bounded Brent search (scipy's ``fminbound``) of sign·key on [lo, hi] of one
@@ -292,10 +295,10 @@ class DenseRefiner:
         from scipy.optimize import minimize_scalar
         funcs: dict = {}
         out_t, out_v = np.empty(len(lo)), np.empty(len(lo))
-        for r, (ta, tb, k, sg) in enumerate(zip(lo.tolist(), hi.tolist(), key.tolist(), sign.tolist())):
-            f = funcs.get((k, sg))
+        for r, (ta, tb, is_x, sg) in enumerate(zip(lo.tolist(), hi.tolist(), key.tolist(), sign.tolist())):
+            f = funcs.get((is_x, sg))
             if f is None:
-                f = funcs[(k, sg)] = self._scalar(i, k, sg)
+                f = funcs[(is_x, sg)] = self._scalar(i, "x" if is_x else "force", sg)
             cands = [(ta, -f(ta)), (tb, -f(tb))]
             if tb > ta:
                 res = minimize_scalar(f, bounds=(ta, tb), method="bounded",
@@ -344,17 +347,13 @@ class DenseRefiner:
                 return brentq(excess, ta, tb, xtol=1e-14)
             except ValueError:
                 return tb
-        dt = seg.t[j[0] + 1] - seg.t[j[0]]
-        c = sgn * ser["force"]
-        c[:, 0] -= level
-        ua = np.array([(ta - seg.t[j[0]]) / dt])
-        ub = np.array([min((tb - seg.t[j[0]]) / dt, 1.0)])
-        ga, gb = poly_eval(c, ua)[0], poly_eval(c, ub)[0]
-        if ga == 0.0:
-            return ta
-        if ga * gb >= 0.0:
+        t0, dt = float(seg.t[j[0]]), float(seg.t[j[0] + 1] - seg.t[j[0]])
+        c = (sgn * ser["force"][0]).tolist()
+        c[0] -= level
+        root = _scalar_root(c, (ta - t0) / dt, min((tb - t0) / dt, 1.0))
+        if root is None:
             return tb
-        return float(seg.t[j[0]] + poly_root(c, ua, ub)[0] * dt)
+        return ta if root == (ta - t0) / dt else t0 + root * dt
 
     # ---- integrals --------------------------------------------------------------
     def integrals(self, fd: float, t_from: float | None = None) -> tuple[float, float | None]:
@@ -372,21 +371,21 @@ class DenseRefiner:
             p = nv["command"] * nv["xdot"]
             r = self.start[i]                    # a sign change among the ends and nodes
             left, right = gx[r:r + n - 1], gx[r + 1:r + n]
-            hi = np.maximum(np.maximum(left, right), p.max(axis=1))
-            lo = np.minimum(np.minimum(left, right), p.min(axis=1))
+            hi = np.maximum(np.maximum(left, right), p.max(axis=0))
+            lo = np.minimum(np.minimum(left, right), p.min(axis=0))
             plain = ~((hi > 0) & (lo < 0))
-            energy += float(np.dot(np.abs(p) @ _WEIGHTS * dt, plain))
+            energy += float(np.dot(_WEIGHTS @ np.abs(p) * dt, plain))
             split = np.flatnonzero(~plain)
             if len(split):
                 energy += self._split(i, split, "energy", fd, -math.inf)
             if sq is None or seg.t1 <= t_from:
                 continue
             e = nv["force"] - fd
-            w = (e * e) @ _WEIGHTS * dt
+            w = _WEIGHTS @ (e * e) * dt
             if seg.t0 + _NODES[0] * dt[0] >= t_from:
                 sq += float(w.sum())
                 continue
-            ok = (seg.t[:-1, None] + _NODES * dt[:, None] >= t_from).all(axis=1)
+            ok = (seg.t[:-1] + _NODES[:, None] * dt >= t_from).all(axis=0)
             sq += float(np.dot(w, ok))
             if not ok.all():
                 sq += self._split(i, np.flatnonzero(~ok), "sqerr", fd, t_from)
@@ -400,21 +399,23 @@ class DenseRefiner:
         ua = np.clip((t_from - seg.t[j]) / dt, 0.0, None) if math.isfinite(t_from) else np.zeros(len(j))
         live = ua < 1.0
         j, dt, ua = j[live], dt[live], ua[live]
+        if len(j) == 0:
+            return 0.0
         U = ua[:, None] + (1.0 - ua[:, None]) * _PROBES
-        d = self._at(i, j, U, keys)
+        ser = self._series(i, j, command=kind == "energy")
+        d = self._values(seg, j, U) if ser is None else {k: poly_eval(ser[k], U) for k in keys}
         signed = _integrand(kind, d, fd)[1]
         r, g = np.nonzero(signed[:, :-1] * signed[:, 1:] < 0)
         cuts = [(np.arange(len(j)), ua), (np.arange(len(j)), np.ones(len(j)))]
         if len(r):
             lo, hi = U[r, g], U[r, g + 1]
-            ser = self._series(i, j[r])
             if ser is None:
                 def f(u):
                     return _integrand(kind, self._values(seg, j[r], u[:, None]), fd)[1][:, 0]
                 root = illinois(f, lo, hi, signed[r, g], signed[r, g + 1])
             else:                                   # the factor of F_c·ẋ that changes sign
                 first = d["command"][r, g] * d["command"][r, g + 1] < 0
-                root = poly_root(np.where(first[:, None], ser["command"], ser["xdot"]), lo, hi)
+                root = poly_root(np.where(first[:, None], ser["command"][r], ser["xdot"][r]), lo, hi)
             cuts.append((r, root))
         rows = np.concatenate([c[0] for c in cuts])
         us = np.concatenate([c[1] for c in cuts])
@@ -425,8 +426,43 @@ class DenseRefiner:
         width = b - a
         keep = width > 0
         a, width, rr = a[keep], width[keep], rr[keep]
-        vals = _integrand(kind, self._at(i, j[rr], a[:, None] + width[:, None] * _NODES, keys), fd)[0]
+        un = a[:, None] + width[:, None] * _NODES
+        d = self._values(seg, j[rr], un) if ser is None else {k: poly_eval(ser[k][rr], un) for k in keys}
+        vals = _integrand(kind, d, fd)[0]
         return float(((vals * _WEIGHTS).sum(axis=1) * width * dt[rr]).sum())
+
+
+def _scalar_root(c: list, ua: float, ub: float) -> float | None:
+    """Root in [ua, ub] of one polynomial (ascending coefficients) that changes sign there,
+    by safeguarded Newton iteration in plain floats; None without a sign change."""
+    def val(u):
+        p = dp = 0.0
+        for ck in reversed(c):
+            dp = dp * u + p
+            p = p * u + ck
+        return p, dp
+    ga, gb = val(ua)[0], val(ub)[0]
+    if ga == 0.0:
+        return ua
+    if ga * gb >= 0.0:
+        return None
+    lo, hi = ua, ub
+    u = ua + (ub - ua) * ga / (ga - gb)
+    for _ in range(100):
+        g, dg = val(u)
+        if g == 0.0:
+            return u
+        if (g > 0.0) == (ga > 0.0):
+            lo = u
+        else:
+            hi = u
+        un = u - g / dg if dg != 0.0 else 0.5 * (lo + hi)
+        if not lo <= un <= hi:
+            un = 0.5 * (lo + hi)
+        if abs(un - u) <= U_TOL:
+            return un
+        u = un
+    return u
 
 
 def _gains(seg) -> tuple[float, float]:

@@ -77,32 +77,34 @@ def poly_root(c: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_iter: int = 100
     n, m = c.shape
     lo, hi = np.array(lo, dtype=float), np.array(hi, dtype=float)
     k = np.arange(m, dtype=float)
-    stack = np.zeros((3 * n, m))                            # p, p', p'' row blocks
-    stack[:n] = c
-    stack[n:2 * n, :-1] = c[:, 1:] * k[1:]
-    stack[2 * n:, :-2] = c[:, 2:] * (k[2:] * k[1:-1])
+    d1 = np.zeros_like(c)
+    d1[:, :-1] = c[:, 1:] * k[1:]
+    d2 = np.zeros_like(c)
+    d2[:, :-2] = c[:, 2:] * (k[2:] * k[1:-1])
     ends = poly_eval(np.concatenate([c, c]), np.concatenate([lo, hi]))
     glo, ghi = ends[:n], ends[n:]
     slo = np.sign(glo)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         u = lo - glo * (hi - lo) / (ghi - glo)
-    u = np.where(np.isfinite(u) & (u >= lo) & (u <= hi), u, 0.5 * (lo + hi))
-    done = (glo == 0.0) | (ghi == 0.0)
-    u = np.where(glo == 0.0, lo, np.where(ghi == 0.0, hi, u))
-    for _ in range(max_iter):
-        if done.all():
-            break
-        val = poly_eval(stack, np.concatenate([u, u, u]))
-        g, g1, g2 = val[:n], val[n:2 * n], val[2 * n:]
-        same = np.sign(g) == slo
-        lo, hi = np.where(same, u, lo), np.where(same, hi, u)
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        u = np.where(np.isfinite(u) & (u >= lo) & (u <= hi), u, 0.5 * (lo + hi))
+        done = (glo == 0.0) | (ghi == 0.0)
+        u = np.where(glo == 0.0, lo, np.where(ghi == 0.0, hi, u))
+        pw = np.empty((n, m))
+        pw[:, 0] = 1.0
+        for _ in range(max_iter):
+            if done.all():
+                break
+            pw[:, 1:] = u[:, None]
+            np.cumprod(pw, axis=1, out=pw)
+            g, g1, g2 = (np.einsum("nk,nk->n", a, pw) for a in (c, d1, d2))
+            same = np.sign(g) == slo
+            lo, hi = np.where(same, u, lo), np.where(same, hi, u)
             step = 2.0 * g * g1 / (2.0 * g1 * g1 - g * g2)
-        un = u - step
-        ok = np.isfinite(un) & (un >= lo) & (un <= hi)
-        new = np.where(g == 0.0, u, np.where(ok, un, 0.5 * (lo + hi)))
-        u = np.where(done, u, new)
-        done |= (g == 0.0) | (ok & (np.abs(step) <= HALLEY_ACCEPT))
+            un = u - step
+            ok = np.isfinite(un) & (un >= lo) & (un <= hi)
+            new = np.where(g == 0.0, u, np.where(ok, un, 0.5 * (lo + hi)))
+            u = np.where(done, u, new)
+            done |= (g == 0.0) | (ok & (np.abs(step) <= HALLEY_ACCEPT))
     return u
 
 

@@ -140,7 +140,7 @@ class Segment:
         """
         j = np.asarray(j, dtype=int)
         dt = self.t[j + 1] - self.t[j]
-        order = self.taylor_order(float(dt.max())) if len(j) else 1
+        order = self.taylor_order(float(dt.max())) if len(j) else self.A.shape[0] + 1
         if order is None:
             return None
         rows = self._taylor_rows(order)
@@ -152,7 +152,7 @@ class Segment:
         return (z @ rows[0]) * powers, (z @ rows[1]) * powers
 
     def at_fractions(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-        """x [m] and ẋ [m/s] at fractions u of every grid interval, shape (n − 1, len(u)).
+        """x [m] and ẋ [m/s] at fractions u of every grid interval, shape (len(u), n − 1).
 
         A few matrix products for all intervals: the series is summed once for the
         common interval length h (that of the middle interval), and an interval of
@@ -163,7 +163,7 @@ class Segment:
         u = np.asarray(u, dtype=float)
         dt = self.t[1:] - self.t[:-1]
         if len(dt) == 0:
-            return np.zeros((0, len(u))), np.zeros((0, len(u)))
+            return np.zeros((len(u), 0)), np.zeros((len(u), 0))
         h = float(dt[len(dt) // 2])
         order = self.taylor_order(max(float(dt.max()), h))
         if order is None or h <= 0.0:
@@ -172,17 +172,17 @@ class Segment:
         s = u * h
         pw = np.vander(s, order + 1, increasing=True)                      # (q, K+1)
         acc_rows = rows[1][:, 1:] * np.arange(1, order + 1)                 # d ẋ/ds coefficients
-        z = self.z[:-1]
-        x, v, a = z @ (rows[0] @ pw.T), z @ (rows[1] @ pw.T), z @ (acc_rows @ pw[:, :-1].T)
+        zt = self.z[:-1].T
+        x, v, a = (pw @ rows[0].T) @ zt, (pw @ rows[1].T) @ zt, (pw[:, :-1] @ acc_rows.T) @ zt
         eps = dt / h - 1.0
-        es = eps[:, None] * s
+        es = s[:, None] * eps
         x += es * v
         v += es * a
         far = np.flatnonzero(np.abs(eps) > 1e-6)
         if len(far):
             cx, cv = self.series(far)
-            up = np.vander(u, cx.shape[1], increasing=True).T
-            x[far], v[far] = cx @ up, cv @ up
+            up = np.vander(u, cx.shape[1], increasing=True)
+            x[:, far], v[:, far] = up @ cx.T, up @ cv.T
         return x, v
 
     def _taylor_rows(self, order: int) -> tuple[np.ndarray, np.ndarray]:
