@@ -149,8 +149,14 @@ class Log:
         return {c: getattr(self, c) for c in names}
 
     def to_csv(self, path) -> None:
-        """Write :meth:`columns` to a CSV file with a header row (integers for mode and
-        in_contact, 17 significant digits otherwise)."""
+        """Write :meth:`columns` to a CSV file with a header row.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file (overwritten). Mode and in_contact are written as integers, the
+            other columns with 17 significant digits (they read back bit for bit).
+        """
         cols = self.columns()
         data = np.column_stack([np.asarray(v, dtype=float) for v in cols.values()]) if len(self.t) \
             else np.zeros((0, len(cols)))

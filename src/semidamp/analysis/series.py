@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-__all__ = ["poly_eval", "poly_root", "illinois", "shifted_offset", "prominent_peaks"]
+__all__ = ["poly_eval", "poly_root", "scalar_root", "illinois", "shifted_offset", "prominent_peaks"]
 
 #: Local-variable tolerance of the root finders (u is of order 1).
 U_TOL = 1e-15
@@ -105,6 +105,55 @@ def poly_root(c: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_iter: int = 100
             new = np.where(g == 0.0, u, np.where(ok, un, 0.5 * (lo + hi)))
             u = np.where(done, u, new)
             done |= (g == 0.0) | (ok & (np.abs(step) <= HALLEY_ACCEPT))
+    return u
+
+
+def scalar_root(c: list, ua: float, ub: float) -> float | None:
+    """Root in [ua, ub] of one polynomial that changes sign there, or None.
+
+    Safeguarded Newton iteration in plain floats (one small problem: no array
+    overhead); a step that leaves the bracket is replaced by bisection.
+
+    Parameters
+    ----------
+    c : list of float
+        Ascending coefficients.
+    ua, ub : float
+        Bracket.
+
+    Returns
+    -------
+    float or None
+        The root to |Δu| <= 1e-15 (``ua`` if c(ua) = 0); None when c(ua)·c(ub) >= 0
+        otherwise.
+    """
+    def val(u):
+        p = dp = 0.0
+        for ck in reversed(c):
+            dp = dp * u + p
+            p = p * u + ck
+        return p, dp
+    ga, gb = val(ua)[0], val(ub)[0]
+    if ga == 0.0:
+        return ua
+    if ga * gb >= 0.0:
+        return None
+    lo, hi = ua, ub
+    u = ua + (ub - ua) * ga / (ga - gb)
+    for _ in range(100):
+        g, dg = val(u)
+        if g == 0.0:
+            return u
+        if (g > 0.0) == (ga > 0.0):
+            lo = u
+        else:
+            hi = u
+        un = u - g / dg if dg != 0.0 else 0.5 * (lo + hi)
+        if not lo <= un <= hi:
+            un = 0.5 * (lo + hi)
+        if abs(un - u) <= U_TOL:
+            return un
+        u = un
     return u
 
 
@@ -221,26 +270,20 @@ def prominent_peaks(y: np.ndarray, min_prominence: float) -> np.ndarray:
 
 
 def _window_minima(a: list, v: list) -> tuple[list, list]:
-    """Lowest valley left and right of each peak before a strictly higher peak (one
-    pass with a stack each way)."""
-    n = len(a)
-    left, right = [0.0] * n, [0.0] * n
-    stack: list = []
-    for i in range(n):
-        cur, ai = v[i], a[i]
-        while stack and stack[-1][0] <= ai:
-            m = stack.pop()[1]
-            if m < cur:
-                cur = m
-        left[i] = cur
-        stack.append((ai, cur))
-    stack = []
-    for i in range(n - 1, -1, -1):
-        cur, ai = v[i + 1], a[i]
-        while stack and stack[-1][0] <= ai:
-            m = stack.pop()[1]
-            if m < cur:
-                cur = m
-        right[i] = cur
-        stack.append((ai, cur))
+    """Lowest valley left and right of each peak before a strictly higher peak."""
+    left = _left_minima(a, v[:-1])
+    right = _left_minima(a[::-1], v[:0:-1])[::-1]
     return left, right
+
+
+def _left_minima(a: list, v: list) -> list:
+    """One pass with a stack: v[i] is the valley just left of peak i."""
+    out, stack = [0.0] * len(a), []
+    for i, (ai, cur) in enumerate(zip(a, v)):
+        while stack and stack[-1][0] <= ai:
+            m = stack.pop()[1]
+            if m < cur:
+                cur = m
+        out[i] = cur
+        stack.append((ai, cur))
+    return out
