@@ -143,3 +143,7 @@ def test_continuous_internal_state_matches_a_fine_sampled_run():
     t = np.linspace(0.05, 0.6, 12)
     np.testing.assert_allclose(rc.sample(t)["x"], rs.sample(t)["x"], rtol=0, atol=2e-6)
     np.testing.assert_allclose(rc.sample(t)["force"], rs.sample(t)["force"], rtol=0, atol=0.02)
+    np.testing.assert_allclose(rc.sample(t)["command"], rs.sample(t)["command"], rtol=0, atol=0.05)
+    # the energy integral reads the same command (with its C ξ part)
+    e_c, e_s = sd.contact_metrics(rc)["energy_J"], sd.contact_metrics(rs)["energy_J"]
+    assert e_c == pytest.approx(e_s, rel=1e-3)

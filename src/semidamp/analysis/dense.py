@@ -70,7 +70,7 @@ class DenseRefiner:
 
     @staticmethod
     def _build_series(seg, j, command):
-        if len(seg.t) < 2 or seg.A is None or (seg.law is not None and seg.law.bv1 != 0.0):
+        if len(seg.t) < 2 or seg.A is None or (seg.law is not None and not _static_linear(seg.law)):
             return None
         s = seg.series(j)
         if s is None:
@@ -97,8 +97,8 @@ class DenseRefiner:
         dt = seg.t[j + 1] - seg.t[j]
         t = (seg.t[j][:, None] + u * dt[:, None]).ravel()
         jj = np.repeat(j, u.shape[1])
-        x, v, _ = seg.state(t)
-        held = seg.z[jj, 2] if seg.law is None else None
+        x, v, third = seg.state(t)
+        held = seg.z[jj, 2] if seg.law is None else third
         f, c, _ = seg.outputs(t, x, v, held, jj)
         shape = u.shape
         return {"x": x.reshape(shape), "xdot": v.reshape(shape), "force": f.reshape(shape),
@@ -111,7 +111,7 @@ class DenseRefiner:
             seg = self.segs[i]
             n = len(seg.t)
             xv = None
-            if seg.A is not None and (seg.law is None or seg.law.bv1 == 0.0):
+            if seg.A is not None and (seg.law is None or _static_linear(seg.law)):
                 xv = seg.at_fractions(_NODES)
             if xv is None:
                 d = self._values(seg, np.arange(n - 1), np.broadcast_to(_NODES, (n - 1, 5)))
@@ -385,3 +385,8 @@ def _integrand(kind: str, d: dict, fd: float):
     e = d["force"] - fd
     return e * e, np.ones_like(e)
 
+
+def _static_linear(law) -> bool:
+    """A law affine in the state with no internal state: its command has closed-form
+    series and node values; other laws go through the segment's own evaluator."""
+    return law.bv1 == 0.0 and law.state is None

@@ -129,7 +129,17 @@ class Segment:
                 zs += term
         else:
             zs = np.array([expm(self.A * si) @ self.z[ji] for si, ji in zip(s, j)]).reshape(len(t), -1)
-        return zs[:, 0], zs[:, 1], (zs[:, 2] if self.law is None else np.full(t.shape, np.nan))
+        return zs[:, 0], zs[:, 1], self._third(zs)
+
+    def _third(self, z: np.ndarray) -> np.ndarray:
+        """The held input (sampled), C ξ (a law with internal state) or NaN, per row of z."""
+        law = self.law
+        if law is None:
+            return z[:, 2]
+        if law.state is not None:
+            n = law.state.size
+            return z[:, 2:2 + n] @ np.asarray(law.state.C, dtype=float)
+        return np.full(len(z), np.nan)
 
     def series(self, j: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """Taylor coefficients of x [m] and ẋ [m/s] on grid intervals ``j`` in u = (t − t_j)/Δt_j.
@@ -198,13 +208,16 @@ class Segment:
         return rows
 
     def outputs(self, t, x, v, held=None, j=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Contact force F_e [N], command F_c [N] and b_v [N·s/m] at given states."""
+        """Contact force F_e [N], command F_c [N] and b_v [N·s/m] at given states; for a
+        law with internal state, ``held`` is its part C ξ of the command."""
         t, x, v = (np.asarray(a, dtype=float) for a in (t, x, v))
         force = self.ke * x + self.be * v
         if self.law is not None:
             law = self.law
             bv = law.damping(x)
             cmd = (P.polyval(t, law.offset) + law.kx * x + law.kv * v + law.kF * force - bv * v)
+            if law.state is not None:
+                cmd = cmd + np.asarray(held, dtype=float)
             return force, cmd, bv
         if j is None:
             j = self._interval(t)
@@ -223,7 +236,7 @@ class Segment:
         """Every output at the grid points (the rows of the result), SI units."""
         n = len(self.t)
         x, v = self.z[:, 0], self.z[:, 1]
-        held = self.z[:, 2] if self.law is None else None
+        held = self._third(self.z) if self.law is None or self.law.state is not None else None
         j = np.arange(n).clip(0, max(n - 2, 0))
         f, c, b = self.outputs(self.t, x, v, held, j)
         mode = np.full(n, self.law.mode) if self.law is not None else self.mode[j]
