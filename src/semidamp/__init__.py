@@ -20,9 +20,11 @@ if "numpy" not in _sys.modules:
 from .analysis import compare_runs, contact_metrics, estimator_metrics, stability  # noqa: E402
 from .estimation import make_estimator  # noqa: E402
 from .params import ParameterError, Scenario  # noqa: E402
+from .results import Log, as_log, read_csv  # noqa: E402
 from .scenarios import list_scenarios, load_scenario  # noqa: E402
 from .sim import SimResult, simulate  # noqa: E402
 
-__all__ = ["load_scenario", "list_scenarios", "simulate", "contact_metrics", "estimator_metrics",
+__all__ = ["load_scenario", "list_scenarios", "simulate", "contact_metrics", "estimator_metrics", "Log", "as_log",
+           "read_csv",
            "compare_runs", "stability", "make_estimator", "Scenario", "SimResult", "ParameterError", "__version__"]
 __version__ = "0.1.0"
