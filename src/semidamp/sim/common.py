@@ -11,7 +11,7 @@ import numpy as np
 from ..guards import SURFACE, Guard
 from .result import Event
 
-__all__ = ["GuardSet", "snap", "event_record", "diverged", "RowBuffer"]
+__all__ = ["GuardSet", "snap", "event_record", "diverged", "RowBuffer", "sampler"]
 
 
 @dataclass
@@ -141,3 +141,20 @@ class RowBuffer:
         if len(self._chunks) > 1:
             self._chunks = [np.concatenate(self._chunks)]
         return self._chunks[0]
+
+
+def sampler(sensors, learning, law, period: float):
+    """``f(t, x, ẋ, k, b, in_contact) -> command``: what every sampled loop does at a
+    sample — measure F = k x + b ẋ and the state through the sensors, feed the learner
+    (in contact), then evaluate the law (a function of (t, x, ẋ, F), e.g.
+    :func:`~semidamp.control.base.law_function`) on the measurement."""
+    ideal, learns, read = sensors.ideal, learning.active, sensors.read
+    observe = learning.observe
+
+    def sample(t, x, v, ke, be, in_contact):
+        F = ke * x + be * v
+        xm, vm, Fm = (x, v, F) if ideal else read(t, x, v, F, period)
+        if learns:
+            observe(t, xm, vm, Fm, in_contact)
+        return law(t, xm, vm, Fm)
+    return sample

@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-from ..control.base import Measurement, law_function
-from .common import RowBuffer
+from ..control.base import law_function
+from .common import RowBuffer, sampler
 from .engine import Switching
 from .linear import expm, spectral_radius2
 from .propagate import HeldInput2
@@ -113,13 +113,13 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
     s0 = signs[0]
     n_periods = math.ceil(t_end / T - 1e-9)
     k, resample = 0, False
-    step = controller.step
     full_period = T * (1 - 1e-12)
     ke, be = reg.ke, reg.be
     c00, c01, c02, c10, c11, c12 = reg.c
     n_full = int(t_end / T * (1 + 1e-12))      # periods that end before t_end
     tight = m == 1 and surface_only and not learning.active and sensors.ideal
     law_fn = law_function(controller, frozen=True) if tight else None
+    sample = sampler(sensors, learning, law_function(controller), T)
     if signs[0] > 0:
         learning.start(0.0)
     while k < n_periods:
@@ -142,10 +142,7 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
         # --- sample at the start of period k; the force is that of the current plant
         # region, so a sample on a located contact instant reads the right limit b_e ẋ
         if not sampled:
-            F = ke * x + be * v
-            xm, vm, Fm = (x, v, F) if sensors.ideal else sensors.read(t, x, v, F, T)
-            learning.observe(t, xm, vm, Fm, signs[0] > 0)
-            u, mode, bv, _ = step(t, Measurement(xm, vm, Fm))
+            u, mode, bv = sample(t, x, v, ke, be, signs[0] > 0)
             if resample:  # replace the held command of the point recorded at the event
                 rows.replace_last(rows.last()[:3] + (u, mode, bv))
                 resample = False

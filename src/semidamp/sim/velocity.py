@@ -25,7 +25,7 @@ from collections import deque
 
 import numpy as np
 
-from .common import RowBuffer
+from .common import RowBuffer, sampler
 from .engine import Switching
 from .result import Event, Segment
 
@@ -140,7 +140,7 @@ def run_velocity(scenario, speed, contact, learning, sensors) -> tuple[list[Segm
     add = rows.append
     seg_kind = [None]
     u = mode = bv = 0.0
-    ideal, learns, law = sensors.ideal, learning.active, speed.kernel()
+    sample = sampler(sensors, learning, speed.kernel(), T)
     follows = lag == 0.0 and not math.isfinite(act.accel_limit)
     delayed = DelayLine(act.delay, scenario.initial.velocity)
     kinds = {"const": _CONST, "accel": _ACCEL, "lag": _lag(lag) if lag > 0 else None}
@@ -165,11 +165,7 @@ def run_velocity(scenario, speed, contact, learning, sensors) -> tuple[list[Segm
     for k in range(n_periods):
         t = k * T
         t_next = min((k + 1) * T, t_end)
-        F_true = ke * x + be * v
-        xm, vm, Fm = (x, v, F_true) if ideal else sensors.read(t, x, v, F_true, T)
-        if learns:
-            learning.observe(t, xm, vm, Fm, signs[0] > 0)
-        u, mode, bv, v_ref = law(t, xm, vm, Fm)                 # section 5.2
+        u, mode, bv, v_ref = sample(t, x, v, ke, be, signs[0] > 0)   # section 5.2
         if act.delay:
             v_ref = delayed(v_ref)
         if follows:
