@@ -96,15 +96,12 @@ def may_cross(checks, x0: float, v0: float, a0: float, x1: float, v1: float, a1:
     return False
 
 
-def _refine(g: Guard, s: int, ta: float, tb: float, ha: float, hb: float, crossing: bool,
-            evaluate: Callable[[float], tuple[float, float, float]]) -> float | None:
+def _refine(g: Guard, s: int, ta: float, tb: float, ha: float, hb: float, da: float, db: float,
+            crossing: bool, evaluate: Callable[[float], tuple[float, float, float]]) -> float | None:
     """The crossing time of guard g (side s) in [ta, tb] (a sign change when
-    ``crossing``, else a dip), or None for a dip that stays inside."""
+    ``crossing``, else a dip), or None for a dip that stays inside. ``ha``, ``hb`` are
+    s·g + band and ``da``, ``db`` its derivative at the ends (known: no evaluation)."""
     band = g.band
-
-    def hval(t: float) -> float:
-        x, v, _ = evaluate(t)
-        return s * (g.cx * x + g.cv * v + g.c0) + band
 
     def hder(t: float) -> float:
         _, v, a = evaluate(t)
@@ -114,29 +111,30 @@ def _refine(g: Guard, s: int, ta: float, tb: float, ha: float, hb: float, crossi
         x, v, a = evaluate(t)
         return s * (g.cx * x + g.cv * v + g.c0) + band, s * (g.cx * v + g.cv * a)
 
-    def extremum(a: float, b: float, rising: bool) -> float:
-        """The zero of ġ in [a, b]; Newton on (ġ, g̈) for a position guard (g̈ = c_x ẍ),
-        Brent otherwise."""
+    def extremum(a: float, b: float, rising: bool, fa: float, fb: float) -> float:
+        """The zero of ġ in [a, b] (ġ(a) = fa, ġ(b) = fb); Newton on (ġ, g̈) for a
+        position guard (g̈ = c_x ẍ), Brent otherwise."""
         if g.cv == 0.0:
             sign = -1.0 if rising else 1.0            # _newton wants f(a) >= 0 > f(b)
 
             def fd(t: float) -> tuple[float, float]:
                 _, v, acc = evaluate(t)
                 return sign * s * g.cx * v, sign * s * g.cx * acc
-            return _newton(fd, a, b)
+            return _newton(fd, a, b, sign * fa, sign * fb)
         return _root(hder, a, b)
 
     if crossing:
-        if hval(ta) <= 0.0 and hder(ta) > 0.0:
+        if ha <= 0.0 and da > 0.0:
             # starts on the boundary moving inwards: the crossing is the one after the
             # extremum, not the starting point
-            tm = extremum(ta, tb, False) if hder(tb) < 0.0 else ta
-            return _newton(hboth, tm, tb)
+            tm = extremum(ta, tb, False, da, db) if db < 0.0 else ta
+            return _newton(hboth, tm, tb, None if tm != ta else ha, hb)
         return _newton(hboth, ta, tb, ha, hb)
-    tm = extremum(ta, tb, True)            # the extremum of g inside the interval
-    if hval(tm) >= 0.0:
+    tm = extremum(ta, tb, True, da, db)    # the extremum of g inside the interval
+    hm = hboth(tm)[0]
+    if hm >= 0.0:
         return None                        # a dip that stays inside the region
-    return _newton(hboth, ta, tm)
+    return _newton(hboth, ta, tm, ha, hm)
 
 
 def first_crossing_between(ta: float, tb: float, x0: float, v0: float, a0: float, x1: float, v1: float,
@@ -150,7 +148,8 @@ def first_crossing_between(ta: float, tb: float, x0: float, v0: float, a0: float
             continue
         ha = s * (g.cx * x0 + g.cv * v0 + g.c0) + g.band
         hb = s * (g.cx * x1 + g.cv * v1 + g.c0) + g.band
-        te = _refine(g, s, ta, tb, ha, hb, kind == 1, evaluate)
+        da, db = s * (g.cx * v0 + g.cv * a0), s * (g.cx * v1 + g.cv * a1)
+        te = _refine(g, s, ta, tb, ha, hb, da, db, kind == 1, evaluate)
         if te is not None and (best is None or te < best[0]):
             best = (float(te), gi)
     return best
@@ -197,7 +196,7 @@ def find_first_crossing(times: np.ndarray, X: np.ndarray, V: np.ndarray, Acc: np
             cand = cand[times[cand] < best[0]]
         for j in cand:
             te = _refine(g, s, float(times[j]), float(times[j + 1]), float(h[j]), float(h[j + 1]),
-                         bool(cross[j]), evaluate)
+                         float(hd[j]), float(hd[j + 1]), bool(cross[j]), evaluate)
             if te is None:
                 continue
             if best is None or te < best[0]:
