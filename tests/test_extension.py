@@ -147,3 +147,30 @@ def test_continuous_internal_state_matches_a_fine_sampled_run():
     # the energy integral reads the same command (with its C ξ part)
     e_c, e_s = sd.contact_metrics(rc)["energy_J"], sd.contact_metrics(rs)["energy_J"]
     assert e_c == pytest.approx(e_s, rel=1e-3)
+
+
+class _StepOnly:
+    """A controller that only steps (no description of its law)."""
+
+    def reset(self):
+        pass
+
+    def step(self, t, m):
+        return Command(10.0 - m.force, FREE, 0.0)
+
+
+def test_a_controller_without_a_description_runs_sampled_and_says_what_it_cannot_do():
+    ctrl = _StepOnly()
+    res = sd.simulate(_scenario("paper-fig4", **{"sim.duration": 0.3, "controller.period": 1e-3}), controller=ctrl)
+    assert res.success and len(res.t) > 300
+    with pytest.raises(TypeError, match="does not describe its law"):
+        sd.simulate(_scenario("paper-fig4", **{"sim.duration": 0.3}), controller=ctrl)
+    with pytest.raises(TypeError, match="its stability cannot be analysed"):
+        sd.stability(_scenario("paper-fig4", **{"controller.period": 1e-3}), controller=ctrl)
+
+
+def test_speed_mode_rejects_bad_settings_by_name():
+    for kwargs, key in (({"mass": 0.0, "period": 0.01}, "mass"), ({"mass": 1.0, "period": -1.0}, "period"),
+                        ({"mass": 1.0, "period": 0.01, "max_speed": 0.0}, "max_speed")):
+        with pytest.raises(ValueError, match=key):
+            SpeedMode(_StepOnly(), **kwargs)
