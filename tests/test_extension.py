@@ -174,3 +174,35 @@ def test_speed_mode_rejects_bad_settings_by_name():
                         ({"mass": 1.0, "period": 0.01, "max_speed": 0.0}, "max_speed")):
         with pytest.raises(ValueError, match=key):
             SpeedMode(_StepOnly(), **kwargs)
+
+
+class _ConstantDamping:
+    """F_c = F_d + k_p2 (F_d − F) − (b_f + b_0) ẋ with a constant b_0 (no guards)."""
+
+    def __init__(self, b0):
+        from semidamp.control import ForceController
+        self.inner, self.b0 = ForceController(FD, 100.0, 1.0), b0
+
+    def reset(self):
+        pass
+
+    def guards(self):
+        return ()
+
+    def law(self, signs=()):
+        return self.inner.law()._replace(bv0=self.b0)
+
+    def step(self, t, m):
+        return Command(self.law().evaluate(t, m.x, m.xdot, m.force), FREE, self.b0)
+
+
+@pytest.mark.parametrize("b0, stable", [(-2e4, False), (50.0, True)])
+def test_a_constant_damping_is_analysed_at_its_value(b0, stable):
+    scn = _scenario("paper-fig4", **{"sim.duration": 1.0})
+    st = sd.stability(scn, controller=_ConstantDamping(b0))
+    contact = [m for m in st["modes"] if m["mode"] == "contact"]
+    assert [m["b_v"] for m in contact] == [b0]
+    e, M = scn.environment, scn.plant.mass
+    # M s² + (101 b_e + b_f + b_0) s + 101 k_e = 0
+    roots = np.roots([M, 101 * e.damping + 1.0 + b0, 101 * e.stiffness])
+    assert contact[0]["stable"] is bool(np.max(roots.real) < 0) is stable

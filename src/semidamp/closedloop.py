@@ -83,9 +83,10 @@ def region_accel(plant, law: Law, ke: float, be: float) -> tuple[float, float, f
     depends on x (b_v = b_v0 + b_v1 (x − x_c)); eq. (1) with eq. (9), F measured ideally."""
     if law.state is not None:
         raise ValueError("a law with internal state must be affine (b_v1 = 0)")
-    kx = law.kx + (law.kF - 1.0) * ke
-    kv = law.kv + (law.kF - 1.0) * be - plant.friction - law.bv0 + law.bv1 * law.xc
-    return kx, kv, law.bv1
+    A, _ = plant.state_matrices(ke, be)
+    M = plant.mass
+    fx, fv = law.feedback(ke, be)              # F_c's static gains, b_v frozen at b_v0
+    return M * A[1, 0] + fx, M * A[1, 1] + fv + law.bv1 * law.xc, law.bv1
 
 
 def discrete_closed_loop(Phi: np.ndarray, Gamma: np.ndarray, Cy: np.ndarray, D: np.ndarray,
@@ -119,7 +120,7 @@ def _discrete_state(law: Law, T: float):
 def sampled_matrix(plant, law: Law, ke: float, be: float, T: float) -> np.ndarray:
     """Closed-loop matrix of the sampled force loop over one period (zero-order hold of
     F_c; b_v frozen at b_v0) on [x, ẋ, ξ]."""
-    from .sim.linear import expm
+    from scipy.linalg import expm  # imported where used: import semidamp stays light
     E = expm(plant.held_input_matrix(ke, be) * T)
     return discrete_closed_loop(E[:2, :2], E[:2, 2:], measurement_matrix(ke, be), _law_rows(law),
                                 _discrete_state(law, T))

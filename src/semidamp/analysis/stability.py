@@ -56,18 +56,31 @@ def _controller(scn, controller):
     return make_controller(scn)
 
 
-def mode_laws(scn, controller=None) -> tuple[Law, Law, float]:
-    """(free law, contact law at first touch, b_v there [N·s/m]) of a controller.
+def mode_laws(scn, controller=None) -> tuple[Law, Law, tuple[float, float]]:
+    """(free law, contact law at first touch, (lowest, highest) b_v in contact).
 
-    The free mode is the region at x = −x_fd, the contact mode the region at x = 0⁺
-    (first touch), where b_v (eq. 9) is largest on the way to x_fd; contact modes are
-    analysed with b_v frozen over [0, that value].
+    Parameters
+    ----------
+    scn : Scenario
+    controller : Controller, optional
+        A controller that describes its law; default the scenario's hybrid controller.
+
+    Returns
+    -------
+    free, touch : Law
+        The law of the region at x = −x_fd (free motion) and at x = 0⁺ (first touch).
+    bv_range : (float, float)
+        The virtual damping b_v(x) [N·s/m] of the controller's regions on the way
+        from the touch to x_fd (eq. 9: from min(λ·x_fd, b_v,max) down to 0); contact
+        is analysed with b_v frozen over this range, or at its one value when it is
+        constant.
     """
     ctrl = _controller(scn, controller)
     free = _region_law(ctrl, -scn.x_fd)
     touch = _region_law(ctrl, 0.0)
-    bv_top = float(touch.damping(0.0)) if (touch.bv1 != 0.0 or touch.bv0 != 0.0) else 0.0
-    return free, touch, bv_top
+    xs = [scn.x_fd * f for f in (0.0, 0.25, 0.5, 0.75, 1.0)]
+    bvs = [float(_region_law(ctrl, x).damping(x)) for x in xs]
+    return free, touch, (min(bvs), max(bvs))
 
 
 def mode_matrices(scn, contact: bool, bv: float = 0.0, controller=None) -> tuple[str, np.ndarray]:
@@ -150,8 +163,8 @@ def stability(scenario, controller=None) -> dict[str, Any]:
         ``kind``, ``modes`` (per-mode detail: free motion, and contact at each frozen
         b_v) and ``paper_conditions`` (reported, not part of ``stable``).
     """
-    bv_top = mode_laws(scenario, controller)[2]
-    bvs = np.linspace(0.0, bv_top, BV_POINTS) if bv_top > 0 else np.array([0.0])
+    lo, hi = mode_laws(scenario, controller)[2]
+    bvs = np.linspace(lo, hi, BV_POINTS) if hi > lo else np.array([lo])
     modes = []
     kind, Phi = mode_matrices(scenario, False, controller=controller)
     modes.append({"mode": "free", "b_v": None, **_assess(kind, Phi)})

@@ -201,7 +201,9 @@ class PiecewiseAffine(Protocol):
     """
 
     def guards(self) -> tuple[Guard, ...]:
-        """The law's switching surfaces (may change when the controller is updated)."""
+        """The law's switching surfaces. Contract: the same object while the law is
+        unchanged, a new object whenever any region's law changes (solvers and the
+        compiled kernel cache the laws until then)."""
 
     def law(self, signs: tuple[int, ...]) -> Law:
         """The law valid where ``guards()[i]`` has sign ``signs[i]``."""

@@ -51,6 +51,11 @@ def simulate(scenario: Scenario, *, controller=None, estimator=None) -> SimResul
     ctrl.reset()
     learning = Learning.from_scenario(scenario, est, ctrl)
     sensors = make_sensors(scenario.sensor)
+    if isinstance(ctrl, SpeedMode) and (scenario.actuator.mode != "velocity"
+                                        or ctrl.period != scenario.controller.period):
+        raise ValueError(f"a SpeedMode (period {ctrl.period:g} s) needs actuator.mode = velocity and "
+                         f"controller.period = {ctrl.period:g} (the scenario has {scenario.actuator.mode!r}, "
+                         f"{scenario.controller.period:g} s)")
     if scenario.actuator.mode == "velocity":
         speed = ctrl if isinstance(ctrl, SpeedMode) else make_speed_mode(scenario, ctrl)
         speed.reset(velocity=scenario.initial.velocity)       # the robot is already moving at ẋ0

@@ -83,7 +83,8 @@ def _linear(A, z0, t0, t_end, h, sw):
             tcs[-1] = t_end
         bad = ~np.isfinite(Zc[:, :2]).all(axis=1) | (np.abs(Zc[:, 0]) > sw.limit)
         nb = int(np.argmax(bad)) if bad.any() else None
-        Acc = Zc @ A[1]
+        with np.errstate(over="ignore", invalid="ignore"):   # a diverging orbit: cut at nb below
+            Acc = Zc @ A[1]
         grid_t, grid_z = tcs, Zc
 
         def evaluate(t, grid_t=grid_t, grid_z=grid_z):
@@ -143,15 +144,7 @@ def _nonlinear(law: Law, plant, ke, be, y0, t0, t_end, hmax, sw, rtol, atol):
         x1, v1 = solver.y
         a1 = rhs(t1, solver.y)[1]
         dense = solver.dense_output()
-        candidate = False
-        for g, s in zip(sw.guards, sw.signs):
-            h1 = s * (g.cx * x1 + g.cv * v1 + g.c0) + g.band
-            d0 = s * (g.cx * v0 + g.cv * a0)
-            d1 = s * (g.cx * v1 + g.cv * a1)
-            if h1 <= 0.0 or (d0 < 0.0 < d1):
-                candidate = True
-                break
-        if candidate:
+        if sw.may_cross(x0, v0, a0, x1, v1, a1, t1 - ts[-1]):
             def evaluate(t, dense=dense):
                 y = dense(t)
                 return y[0], y[1], rhs(t, y)[1]

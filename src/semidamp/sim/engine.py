@@ -19,7 +19,8 @@ from .result import Event
 
 __all__ = ["Switching"]
 
-#: Consecutive events at the start of a piece after which a run counts as chattering.
+#: A run counts as chattering at the event after this many consecutive events at the
+#: start of their piece.
 CHATTER = 3
 
 

@@ -214,6 +214,8 @@ def run_sampled(scenario, controller, contact, plant, learning, sensors) -> tupl
             add((t_next, x, v, u, mode, bv))
             close_segment()
             return segments, sw.events, False, fail
+        if len(rows.rows) >= RowBuffer.CHUNK:
+            rows.pack()
         k += 1
     t = t_end
     add((t, x, v, u, mode, bv))

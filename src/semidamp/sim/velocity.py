@@ -14,8 +14,9 @@ the contact force, so the motion is piecewise linear with closed-form pieces:
 - τ > 0: τ v̇ = v_r − v;
 - a limit: v̇ = ±a while |v_r − v| > a τ (until v = v_r when τ = 0), then the lag.
 
-Each piece is propagated exactly by the matrix exponential of z = [x, ẋ, w] (w = v_r or
-±a), and contact/release are located on it as in the force-mode loops.
+Each piece is propagated exactly by the closed form of z = [x, ẋ, w] (w = v_r or ±a;
+:func:`closed_form`, equal to the matrix exponential, and its scalar twin, equal to it
+to rounding), and contact/release are located on it by the event engine.
 """
 
 from __future__ import annotations
@@ -213,8 +214,6 @@ def run_velocity(scenario, speed, contact, learning, sensors) -> tuple[list[Segm
                 add((tc, x, v, w, mode, bv, u))
                 if t1 <= tc:
                     break
-            if v_ref == v and kind == "accel":
-                v = v_ref                                      # end of the ramp: exactly on target
         if len(rows.rows) >= RowBuffer.CHUNK:
             rows.pack()
         fail = sw.diverged(t_next, x)
