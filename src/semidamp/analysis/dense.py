@@ -11,11 +11,9 @@ where the extremum is a one-sided limit.
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
-
 import numpy as np
 
-from .series import illinois, poly_eval, poly_root, scalar_root, shifted_offset
+from .series import bounded_min, illinois, poly_eval, poly_root, scalar_root, shifted_offset
 
 __all__ = ["DenseRefiner"]
 
@@ -229,15 +227,47 @@ class DenseRefiner:
         return (dx > 1e-9 * self._scale[0]) | (dv > 1e-9 * self._scale[1])
 
     def _brent_extrema(self, i, lo, hi, key, sign):
-        """Bounded Brent search (scipy's ``fminbound``) of sign·key on [lo, hi] of one
-        segment, plus both ends: the best (t, sign·key) of the three."""
+        """Bounded Brent search (scipy's ``fminbound``, :func:`bounded_min`) of sign·key on
+        [lo, hi] of one segment, plus both ends: the best (t, sign·key) of the three."""
+        ser = self._series(i)
+        if ser is None:
+            return self._brent_scalar(i, lo, hi, key, sign)
+        seg = self.segs[i]
+        grid, last = seg.t, len(seg.t) - 2
+        # −sign·key, descending coefficients for Horner (one row per interval and search kind)
+        coef = np.stack([ser["force"][:, ::-1], ser["x"][:, ::-1]])
+        neg = -sign
+
+        def f(t, idx):
+            j = np.clip(np.searchsorted(grid, t, side="right") - 1, 0, last)
+            u = (t - grid[j]) / (grid[j + 1] - grid[j])
+            c = coef[key[idx].astype(int), j]
+            s = neg[idx]
+            acc = np.zeros(len(t))
+            for k in range(c.shape[1]):
+                acc = acc * u + s * c[:, k]
+            return acc
+        every = np.arange(len(lo))
+        va, vb = -f(lo, every), -f(hi, every)
+        out_t, out_v = np.where(vb > va, hi, lo), np.where(vb > va, vb, va)
+        inner = np.flatnonzero(hi > lo)
+        if len(inner):
+            xatol = 1e-12 * np.maximum(1.0, np.abs(hi[inner]))
+            xb, fb = bounded_min(lambda t, idx: f(t, inner[idx]), lo[inner], hi[inner], xatol)
+            win = -fb > out_v[inner]
+            out_t[inner[win]], out_v[inner[win]] = xb[win], -fb[win]
+        return out_t, out_v
+
+    def _brent_scalar(self, i, lo, hi, key, sign):
+        """:meth:`_brent_extrema` on a segment without series, one search at a time."""
         from scipy.optimize import minimize_scalar
         funcs: dict = {}
         out_t, out_v = np.empty(len(lo)), np.empty(len(lo))
         for r, (ta, tb, is_x, sg) in enumerate(zip(lo.tolist(), hi.tolist(), key.tolist(), sign.tolist())):
             f = funcs.get((is_x, sg))
             if f is None:
-                f = funcs[(is_x, sg)] = self._scalar(i, "x" if is_x else "force", sg)
+                seg, name = self.segs[i], "x" if is_x else "force"
+                f = funcs[(is_x, sg)] = (lambda t, seg=seg, name=name, sg=sg: -sg * float(seg.sample(t)[name][0]))
             cands = [(ta, -f(ta)), (tb, -f(tb))]
             if tb > ta:
                 res = minimize_scalar(f, bounds=(ta, tb), method="bounded",
@@ -245,27 +275,6 @@ class DenseRefiner:
                 cands.append((float(res.x), -float(res.fun)))
             out_t[r], out_v[r] = max(cands, key=lambda c: c[1])
         return out_t, out_v
-
-    def _scalar(self, i, key, sign):
-        """−sign·key(t) for one t on the segment's own dense evaluator (the interval is
-        chosen as :meth:`~semidamp.sim.result.Segment.state` does: right limits)."""
-        seg = self.segs[i]
-        n = len(seg.t)
-        ser = self._series(i)
-        if ser is None:
-            return lambda t: -sign * float(seg.sample(t)[key][0])
-        coef = (-sign * ser[key][:, ::-1]).tolist()          # descending, for Horner
-        grid = seg.t.tolist()
-        last = n - 2
-
-        def f(t):
-            j = min(max(bisect_right(grid, t) - 1, 0), last)
-            u = (t - grid[j]) / (grid[j + 1] - grid[j])
-            acc = 0.0
-            for c in coef[j]:
-                acc = acc * u + c
-            return acc
-        return f
 
     # ---- band crossing ----------------------------------------------------------
     def crossing(self, piece: int, ta: float, tb: float, fa: float, fb: float, sgn: float, level: float) -> float:

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-__all__ = ["poly_eval", "poly_root", "scalar_root", "illinois", "shifted_offset", "prominent_peaks"]
+__all__ = ["poly_eval", "poly_root", "scalar_root", "illinois", "shifted_offset", "prominent_peaks", "bounded_min"]
 
 #: Local-variable tolerance of the root finders (u is of order 1).
 U_TOL = 1e-15
@@ -287,3 +287,94 @@ def _left_minima(a: list, v: list) -> list:
         out[i] = cur
         stack.append((ai, cur))
     return out
+
+
+#: Constants of scipy's bounded Brent search (``optimize.fminbound``).
+_SQRT_EPS = math.sqrt(2.2e-16)
+_GOLDEN_MEAN = 0.5 * (3.0 - math.sqrt(5.0))
+
+
+def bounded_min(f, lo: np.ndarray, hi: np.ndarray, xatol: np.ndarray,
+                maxiter: int = 200) -> tuple[np.ndarray, np.ndarray]:
+    """Bounded Brent minimisation of many scalar problems at once.
+
+    The steps of scipy's ``minimize_scalar(method="bounded")`` (``fminbound``),
+    operation for operation, on arrays: each problem takes the same iterates and
+    returns the same answer as the scalar search would.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(t, idx) -> values``: the objectives of the problems ``idx`` at points t
+        (arrays of the same shape).
+    lo, hi : ndarray, shape (N,)
+        Bounds (lo <= hi).
+    xatol : ndarray, shape (N,)
+        Absolute tolerance on the minimiser of each problem.
+    maxiter : int
+        Cap on the function evaluations of each problem.
+
+    Returns
+    -------
+    x, fx : ndarray, shape (N,)
+        Minimisers and the objective there.
+    """
+    a, b = np.array(lo, dtype=float), np.array(hi, dtype=float)
+    xatol = np.broadcast_to(np.asarray(xatol, dtype=float), a.shape)
+    n = len(a)
+    everyone = np.arange(n)
+    xf = a + _GOLDEN_MEAN * (b - a)
+    nfc, fulc = xf.copy(), xf.copy()
+    rat, e = np.zeros(n), np.zeros(n)
+    fx = np.asarray(f(xf, everyone), dtype=float)
+    fnfc, ffulc = fx.copy(), fx.copy()
+    xm = 0.5 * (a + b)
+    tol1 = _SQRT_EPS * np.abs(xf) + xatol / 3.0
+    tol2 = 2.0 * tol1
+    num = 1
+    active = np.abs(xf - xm) > (tol2 - 0.5 * (b - a))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        while active.any() and num < maxiter:
+            par = (np.abs(e) > tol1) & active
+            r = (xf - nfc) * (fx - ffulc)
+            q = (xf - fulc) * (fx - fnfc)
+            p = (xf - fulc) * q - (xf - nfc) * r
+            q = 2.0 * (q - r)
+            p = np.where(q > 0.0, -p, p)
+            q = np.abs(q)
+            r = e
+            e = np.where(par, rat, e)
+            accept = par & (np.abs(p) < np.abs(0.5 * q * r)) & (p > q * (a - xf)) & (p < q * (b - xf))
+            rp = (p + 0.0) / q
+            xp = xf + rp
+            near = ((xp - a) < tol2) | ((b - xp) < tol2)
+            d = xm - xf
+            rp = np.where(near, tol1 * (np.sign(d) + (d == 0)), rp)
+            golden = active & ~accept
+            eg = np.where(xf >= xm, a - xf, b - xf)
+            e = np.where(golden, eg, e)
+            rat = np.where(accept, rp, np.where(golden, _GOLDEN_MEAN * eg, rat))
+            x = xf + (np.sign(rat) + (rat == 0)) * np.maximum(np.abs(rat), tol1)
+            idx = np.flatnonzero(active)
+            fu = np.full(n, np.inf)
+            fu[idx] = f(x[idx], idx)
+            num += 1
+            better = active & (fu <= fx)
+            worse = active & ~(fu <= fx)
+            right = x >= xf
+            # fu <= fx: the new point is the best so far and the old one a bound
+            a_new = np.where(better & right, xf, np.where(worse & (x < xf), x, a))
+            b_new = np.where(better & ~right, xf, np.where(worse & ~(x < xf), x, b))
+            s1 = worse & ((fu <= fnfc) | (nfc == xf))
+            s2 = worse & ~s1 & ((fu <= ffulc) | (fulc == xf) | (fulc == nfc))
+            fulc_new = np.where(better | s1, nfc, np.where(s2, x, fulc))
+            ffulc_new = np.where(better | s1, fnfc, np.where(s2, fu, ffulc))
+            nfc_new = np.where(better, xf, np.where(s1, x, nfc))
+            fnfc_new = np.where(better, fx, np.where(s1, fu, fnfc))
+            xf, fx = np.where(better, x, xf), np.where(better, fu, fx)
+            a, b, fulc, ffulc, nfc, fnfc = a_new, b_new, fulc_new, ffulc_new, nfc_new, fnfc_new
+            xm = np.where(active, 0.5 * (a + b), xm)
+            tol1 = np.where(active, _SQRT_EPS * np.abs(xf) + xatol / 3.0, tol1)
+            tol2 = 2.0 * tol1
+            active &= np.abs(xf - xm) > (tol2 - 0.5 * (b - a))
+    return xf, fx
