@@ -13,15 +13,13 @@ from __future__ import annotations
 import math
 import numpy as np
 
+from .intervals import (NODES, PROBES, WEIGHTS, IntervalTable, best_on_intervals, integrand, law_gains, quadrature,
+                        split_integral, static_linear)
 from .series import bounded_min, illinois, poly_eval, poly_root, scalar_root, shifted_offset
 
 __all__ = ["DenseRefiner"]
 
-_GL = np.polynomial.legendre.leggauss(5)
-#: 5-point Gauss–Legendre nodes in [0, 1] and weights summing to 1.
-_NODES, _WEIGHTS = (_GL[0] + 1.0) / 2.0, _GL[1] / 2.0
-#: Probes per interval where the integrand may change sign.
-_PROBES = np.linspace(0.0, 1.0, 9)
+_NODES, _WEIGHTS, _PROBES = NODES, WEIGHTS, PROBES
 
 
 class DenseRefiner:
@@ -54,6 +52,21 @@ class DenseRefiner:
         self._full: dict[int, dict | None] = {}
         self._nodes: dict[int, dict] = {}
         self._scale: tuple[float, float] | None = None
+        self._tab: IntervalTable | None = None
+        self._short = np.zeros(len(segments), dtype=bool)
+        self._tab_pos = self._tab_jump = None
+        self._len = lens
+        self._t0 = np.array([s.t0 for s in segments])
+        self._t1 = np.array([s.t1 for s in segments])
+
+    def _table(self) -> IntervalTable:
+        """The short linear segments as one :class:`IntervalTable` (built once)."""
+        if self._tab is None:
+            self._tab = IntervalTable(self.segs, self.start)
+            self._short[self._tab.segs] = True
+            self._tab_pos = np.full(len(self.log.t), -1)
+            self._tab_pos[self._tab.row] = np.arange(len(self._tab))
+        return self._tab
 
     # ---- evaluation on one segment ------------------------------------------------
     def _series(self, i: int, j=None, command: bool = False):
@@ -68,7 +81,7 @@ class DenseRefiner:
 
     @staticmethod
     def _build_series(seg, j, command):
-        if len(seg.t) < 2 or seg.A is None or (seg.law is not None and not _static_linear(seg.law)):
+        if len(seg.t) < 2 or seg.A is None or (seg.law is not None and not static_linear(seg.law)):
             return None
         s = seg.series(j)
         if s is None:
@@ -79,7 +92,7 @@ class DenseRefiner:
             return out
         law = seg.law
         if law is not None:
-            gx, gv = _gains(seg)
+            gx, gv = law_gains(seg)
             cc = gx * cx + gv * cv
             off = shifted_offset(law.offset, seg.t[j], seg.t[j + 1] - seg.t[j])
             cc[:, :off.shape[1]] += off
@@ -109,7 +122,7 @@ class DenseRefiner:
             seg = self.segs[i]
             n = len(seg.t)
             xv = None
-            if seg.A is not None and (seg.law is None or _static_linear(seg.law)):
+            if seg.A is not None and (seg.law is None or static_linear(seg.law)):
                 xv = seg.at_fractions(_NODES)
             if xv is None:
                 d = self._values(seg, np.arange(n - 1), np.broadcast_to(_NODES, (n - 1, 5)))
@@ -121,7 +134,7 @@ class DenseRefiner:
                     held = seg.command[:-1] if seg.command is not None else seg.z[:-1, 2]
                     c = np.broadcast_to(held, x.shape)
                 else:                            # F_c = p(t) + g_x x + g_v ẋ (linear law)
-                    gx, gv = _gains(seg)
+                    gx, gv = law_gains(seg)
                     c = gx * x + gv * v
                     c += law.offset[0]
                     if len(law.offset) > 1:              # p(t) − p₀ by Horner's rule
@@ -149,21 +162,66 @@ class DenseRefiner:
         npk = len(peak)
         key = np.broadcast_to(np.asarray(key) == "x", (npk,))          # True: x, False: F_e
         sign = np.broadcast_to(np.asarray(sign, dtype=float), (npk,))
-        best_t, best_v = log.t[peak].astype(float), np.full(npk, -math.inf)
         owners = log.piece[np.stack([prev, peak, nxt])]
         tlo, thi = log.t[prev], log.t[nxt]
-        for o in np.unique(owners):
+        self._table()
+        found = []                               # (peak ids, owner of each, t, sign·value)
+        uniq = np.unique(owners)
+        for o in uniq[~self._short[uniq]]:
             seg = self.segs[o]
             ids = np.flatnonzero((owners == o).any(axis=0))
             lo, hi = np.maximum(tlo[ids], seg.t0), np.minimum(thi[ids], seg.t1)
             keep = hi >= lo
             ids, lo, hi = ids[keep], lo[keep], hi[keep]
-            if len(ids) == 0:
-                continue
-            t, v = self._segment_extrema(o, lo, hi, key[ids], sign[ids])
-            better = v > best_v[ids]
-            best_t[ids[better]], best_v[ids[better]] = t[better], v[better]
+            if len(ids):
+                found.append((ids, np.full(len(ids), o)) + self._segment_extrema(o, lo, hi, key[ids], sign[ids]))
+        if self._short[uniq].any():
+            found.append(self._table_extrema(owners, tlo, thi, key, sign))
+        best_t, best_v = log.t[peak].astype(float), np.full(npk, -math.inf)
+        if found:                                # the best per peak; a tie goes to the first segment
+            ids, own, t, v = (np.concatenate(parts) for parts in zip(*found))
+            order = np.lexsort((own, -v, ids))
+            first = order[np.concatenate(([True], ids[order][1:] != ids[order][:-1]))]
+            won = v[first] > -math.inf
+            best_t[ids[first][won]], best_v[ids[first][won]] = t[first][won], v[first][won]
         return best_t, sign * best_v
+
+    def _table_extrema(self, owners, tlo, thi, key, sign):
+        """:meth:`_segment_extrema` for the peaks owned by short segments, all at once:
+        (peak ids, owner, t, sign·value) of every (peak, owning short segment) pair."""
+        log, tab, npk = self.log, self._tab, owners.shape[1]
+        code = np.unique((owners * npk + np.arange(npk))[self._short[owners]])
+        ids, o = code % npk, code // npk
+        lo, hi = np.maximum(tlo[ids], self._t0[o]), np.minimum(thi[ids], self._t1[o])
+        keep = hi >= lo
+        ids, o, lo, hi = ids[keep], o[keep], lo[keep], hi[keep]
+        first, last = self.start[o], self.start[o] + self._len[o] - 2
+        ja = np.clip(np.searchsorted(log.t, lo, side="right") - 1, first, last)
+        jb = np.clip(np.searchsorted(log.t, hi, side="left") - 1, ja, last)
+        count = jb - ja + 1
+        task = np.repeat(np.arange(len(lo)), count)
+        rows = ja[task] + np.arange(len(task)) - np.repeat(np.cumsum(count) - count, count)
+        k = self._tab_pos[rows]
+        out_t, out_v = np.empty(len(lo)), np.empty(len(lo))
+        rough = np.zeros(len(lo), dtype=bool)
+        rough[task[self._tab_jumps()[k]]] = True
+        for seg in np.unique(o[rough]):          # the state jumps: bounded Brent, as on long segments
+            r = np.flatnonzero(rough & (o == seg))
+            out_t[r], out_v[r] = self._brent_extrema(seg, lo[r], hi[r], key[ids[r]], sign[ids[r]])
+        smooth = ~rough[task]
+        if smooth.any():
+            task, rows, k = task[smooth], rows[smooth], k[smooth]
+            t, v, which = best_on_intervals(log.t[rows], log.t[rows + 1], tab.take(k), lo, hi,
+                                            key[ids], sign[ids], task)
+            out_t[which], out_v[which] = t, v
+        return ids, o, out_t, out_v
+
+    def _tab_jumps(self) -> np.ndarray:
+        """:meth:`_jumps` of every interval of the table (computed once)."""
+        if self._tab_jump is None:
+            tab = self._tab
+            self._tab_jump = self._jumps(None, tab.row, tab.coef)
+        return self._tab_jump
 
     def _segment_extrema(self, i, lo, hi, key, sign):
         """Best (t, sign·key) over [lo, hi] on one segment: the ends of every grid interval
@@ -194,36 +252,19 @@ class DenseRefiner:
                 out_t[smooth], out_v[smooth] = self._segment_extrema(i, lo[smooth], hi[smooth], key[smooth],
                                                                      sign[smooth])
             return out_t, out_v
-        dt = seg.t[j + 1] - seg.t[j]
-        dt = np.where(dt > 0, dt, 1.0)
-        ua = np.clip((np.maximum(lo[task], seg.t[j]) - seg.t[j]) / dt, 0.0, 1.0)
-        ub = np.clip((np.minimum(hi[task], seg.t[j + 1]) - seg.t[j]) / dt, ua, 1.0)
-        c = np.where(key[task][:, None], ser["x"], ser["force"]) * sign[task][:, None]
-        d = c[:, 1:] * np.arange(1, c.shape[1])
-        ends = poly_eval(np.concatenate([d, d]), np.concatenate([ua, ub]))
-        inner = (ends[:len(j)] > 0.0) & (ends[len(j):] < 0.0)
-        cand_u = [ua, ub]
-        if inner.any():
-            ui = ua.copy()
-            ui[inner] = poly_root(d[inner], ua[inner], ub[inner])
-            cand_u.append(ui)
-        U = np.stack(cand_u, axis=1)
-        V = poly_eval(c, U)
-        k = np.argmax(V, axis=1)
-        rows = np.arange(len(j))
-        tv, vv = seg.t[j] + U[rows, k] * dt, V[rows, k]
-        order = np.lexsort((-vv, task))                    # best interval of each range first
-        first = order[np.concatenate(([True], task[order][1:] != task[order][:-1]))]
-        return tv[first], vv[first]
+        return best_on_intervals(seg.t[j], seg.t[j + 1], ser, lo, hi, key, sign, task)[:2]
 
     def _jumps(self, seg, j, ser) -> np.ndarray:
         """True for the intervals j whose end state (x, ẋ) differs from the next grid row
         (by more than 1e-9 of the largest |x|, |ẋ| of the run)."""
         if self._scale is None:
             self._scale = (float(np.max(np.abs(self.log.x))) + 1e-300, float(np.max(np.abs(self.log.xdot))) + 1e-300)
-        z1 = seg.z[j + 1]
-        dx = np.abs(ser["x"].sum(axis=1) - z1[:, 0])
-        dv = np.abs(ser["xdot"].sum(axis=1) - z1[:, 1])
+        if seg is None:                          # j: rows of the log
+            x1, v1 = self.log.x[j + 1], self.log.xdot[j + 1]
+        else:
+            x1, v1 = seg.z[j + 1, 0], seg.z[j + 1, 1]
+        dx = np.abs(ser["x"].sum(axis=1) - x1)
+        dv = np.abs(ser["xdot"].sum(axis=1) - v1)
         return (dx > 1e-9 * self._scale[0]) | (dv > 1e-9 * self._scale[1])
 
     def _brent_extrema(self, i, lo, hi, key, sign):
@@ -310,9 +351,10 @@ class DenseRefiner:
         energy, sq = 0.0, None if t_from is None else 0.0
         log = self.log
         gx = log.command * log.xdot
+        tab = self._table()
         for i, seg in enumerate(self.segs):
             n = len(seg.t)
-            if n < 2:
+            if n < 2 or self._short[i]:
                 continue
             dt = seg.t[1:] - seg.t[:-1]
             nv = self._node_values(i)
@@ -337,65 +379,57 @@ class DenseRefiner:
             sq += float(np.dot(w, ok))
             if not ok.all():
                 sq += self._split(i, np.flatnonzero(~ok), "sqerr", fd, t_from)
+        if len(tab):
+            e_tab, sq_tab = self._table_integrals(tab, gx, fd, t_from)
+            energy += e_tab
+            if sq is not None:
+                sq += sq_tab
+        return energy, sq
+
+    def _table_integrals(self, tab, gx, fd, t_from) -> tuple[float, float]:
+        """The two integrals over the intervals of the short segments, in one pass."""
+        nodes = np.broadcast_to(_NODES, (len(tab), 5))
+        v = {k: poly_eval(tab.coef[k], nodes) for k in ("xdot", "force", "command")}
+        p = v["command"] * v["xdot"]
+        left, right = gx[tab.row], gx[tab.row + 1]
+        hi = np.maximum(np.maximum(left, right), p.max(axis=1))
+        lo = np.minimum(np.minimum(left, right), p.min(axis=1))
+        plain = ~((hi > 0) & (lo < 0))
+        energy = float(np.dot(np.abs(p) @ _WEIGHTS * tab.dt, plain))
+        k = np.flatnonzero(~plain)
+        if len(k):
+            energy += split_integral(tab.t0[k], tab.dt[k], tab.take(k), "energy", fd, -math.inf)
+        if t_from is None:
+            return energy, 0.0
+        live = tab.t1 > t_from
+        e = v["force"] - fd
+        w = (e * e) @ _WEIGHTS * tab.dt
+        ok = live & (tab.t0[:, None] + _NODES * tab.dt[:, None] >= t_from).all(axis=1)
+        sq = float(np.dot(w, ok))
+        k = np.flatnonzero(live & ~ok)
+        if len(k):
+            sq += split_integral(tab.t0[k], tab.dt[k], tab.take(k), "sqerr", fd, t_from)
         return energy, sq
 
     def _split(self, i, j, kind, fd, t_from) -> float:
         """Integral over intervals j of segment i, cut at the sign changes of the integrand."""
         seg = self.segs[i]
-        keys = ("command", "xdot") if kind == "energy" else ("force",)
         dt = seg.t[j + 1] - seg.t[j]
         ua = np.clip((t_from - seg.t[j]) / dt, 0.0, None) if math.isfinite(t_from) else np.zeros(len(j))
         live = ua < 1.0
         j, dt, ua = j[live], dt[live], ua[live]
         if len(j) == 0:
             return 0.0
-        U = ua[:, None] + (1.0 - ua[:, None]) * _PROBES
         ser = self._series(i, j, command=kind == "energy")
-        d = self._values(seg, j, U) if ser is None else {k: poly_eval(ser[k], U) for k in keys}
-        signed = _integrand(kind, d, fd)[1]
+        if ser is not None:
+            return split_integral(seg.t[j], dt, ser, kind, fd, t_from)
+        U = ua[:, None] + (1.0 - ua[:, None]) * _PROBES
+        d = self._values(seg, j, U)
+        signed = integrand(kind, d, fd)[1]
         r, g = np.nonzero(signed[:, :-1] * signed[:, 1:] < 0)
         cuts = [(np.arange(len(j)), ua), (np.arange(len(j)), np.ones(len(j)))]
         if len(r):
-            lo, hi = U[r, g], U[r, g + 1]
-            if ser is None:
-                def f(u):
-                    return _integrand(kind, self._values(seg, j[r], u[:, None]), fd)[1][:, 0]
-                root = illinois(f, lo, hi, signed[r, g], signed[r, g + 1])
-            else:                                   # the factor of F_c·ẋ that changes sign
-                first = d["command"][r, g] * d["command"][r, g + 1] < 0
-                root = poly_root(np.where(first[:, None], ser["command"][r], ser["xdot"][r]), lo, hi)
-            cuts.append((r, root))
-        rows = np.concatenate([c[0] for c in cuts])
-        us = np.concatenate([c[1] for c in cuts])
-        order = np.lexsort((us, rows))
-        rows, us = rows[order], us[order]
-        same = rows[1:] == rows[:-1]
-        a, b, rr = us[:-1][same], us[1:][same], rows[:-1][same]
-        width = b - a
-        keep = width > 0
-        a, width, rr = a[keep], width[keep], rr[keep]
-        un = a[:, None] + width[:, None] * _NODES
-        d = self._values(seg, j[rr], un) if ser is None else {k: poly_eval(ser[k][rr], un) for k in keys}
-        vals = _integrand(kind, d, fd)[0]
-        return float(((vals * _WEIGHTS).sum(axis=1) * width * dt[rr]).sum())
-
-
-def _gains(seg) -> tuple[float, float]:
-    """g_x, g_v of a linear law on a segment: F_c = p(t) + g_x x + g_v ẋ with the force
-    F = k_e x + b_e ẋ fed back (eqs. 3, 9)."""
-    law = seg.law
-    return law.kx + law.kF * seg.ke, law.kv + law.kF * seg.be - law.bv0
-
-
-def _integrand(kind: str, d: dict, fd: float):
-    if kind == "energy":
-        p = d["command"] * d["xdot"]
-        return np.abs(p), p
-    e = d["force"] - fd
-    return e * e, np.ones_like(e)
-
-
-def _static_linear(law) -> bool:
-    """A law affine in the state with no internal state: its command has closed-form
-    series and node values; other laws go through the segment's own evaluator."""
-    return law.bv1 == 0.0 and law.state is None
+            def f(u):
+                return integrand(kind, self._values(seg, j[r], u[:, None]), fd)[1][:, 0]
+            cuts.append((r, illinois(f, U[r, g], U[r, g + 1], signed[r, g], signed[r, g + 1])))
+        return quadrature(cuts, dt, lambda rr, un: self._values(seg, j[rr], un), kind, fd)
