@@ -13,13 +13,12 @@ from __future__ import annotations
 import math
 import numpy as np
 
-from .intervals import (NODES, PROBES, WEIGHTS, IntervalTable, best_on_intervals, integrand, law_gains, quadrature,
-                        split_integral, static_linear)
-from .series import bounded_min, illinois, poly_eval, poly_root, scalar_root, shifted_offset
+from .intervals import (NODES, PROBES, WEIGHTS, IntervalTable, best_on_intervals, brent_extrema, integrand,
+                        law_gains, quadrature, split_integral, static_linear)
+from .series import illinois, poly_eval, scalar_root, shifted_offset
 
 __all__ = ["DenseRefiner"]
 
-_NODES, _WEIGHTS, _PROBES = NODES, WEIGHTS, PROBES
 
 
 class DenseRefiner:
@@ -123,9 +122,9 @@ class DenseRefiner:
             n = len(seg.t)
             xv = None
             if seg.A is not None and (seg.law is None or static_linear(seg.law)):
-                xv = seg.at_fractions(_NODES)
+                xv = seg.at_fractions(NODES)
             if xv is None:
-                d = self._values(seg, np.arange(n - 1), np.broadcast_to(_NODES, (n - 1, 5)))
+                d = self._values(seg, np.arange(n - 1), np.broadcast_to(NODES, (n - 1, 5)))
                 self._nodes[i] = {k: np.ascontiguousarray(val.T) for k, val in d.items()}
             else:
                 x, v = xv
@@ -138,7 +137,7 @@ class DenseRefiner:
                     c = gx * x + gv * v
                     c += law.offset[0]
                     if len(law.offset) > 1:              # p(t) − p₀ by Horner's rule
-                        tn = seg.t[:-1] + _NODES[:, None] * (seg.t[1:] - seg.t[:-1])
+                        tn = seg.t[:-1] + NODES[:, None] * (seg.t[1:] - seg.t[:-1])
                         acc = np.full_like(tn, law.offset[-1])
                         for ck in law.offset[-2:0:-1]:
                             acc *= tn
@@ -268,54 +267,9 @@ class DenseRefiner:
         return (dx > 1e-9 * self._scale[0]) | (dv > 1e-9 * self._scale[1])
 
     def _brent_extrema(self, i, lo, hi, key, sign):
-        """Bounded Brent search (scipy's ``fminbound``, :func:`bounded_min`) of sign·key on
-        [lo, hi] of one segment, plus both ends: the best (t, sign·key) of the three."""
-        ser = self._series(i)
-        if ser is None:
-            return self._brent_scalar(i, lo, hi, key, sign)
-        seg = self.segs[i]
-        grid, last = seg.t, len(seg.t) - 2
-        # −sign·key, descending coefficients for Horner (one row per interval and search kind)
-        coef = np.stack([ser["force"][:, ::-1], ser["x"][:, ::-1]])
-        neg = -sign
-
-        def f(t, idx):
-            j = np.clip(np.searchsorted(grid, t, side="right") - 1, 0, last)
-            u = (t - grid[j]) / (grid[j + 1] - grid[j])
-            c = coef[key[idx].astype(int), j]
-            s = neg[idx]
-            acc = np.zeros(len(t))
-            for k in range(c.shape[1]):
-                acc = acc * u + s * c[:, k]
-            return acc
-        every = np.arange(len(lo))
-        va, vb = -f(lo, every), -f(hi, every)
-        out_t, out_v = np.where(vb > va, hi, lo), np.where(vb > va, vb, va)
-        inner = np.flatnonzero(hi > lo)
-        if len(inner):
-            xatol = 1e-12 * np.maximum(1.0, np.abs(hi[inner]))
-            xb, fb = bounded_min(lambda t, idx: f(t, inner[idx]), lo[inner], hi[inner], xatol)
-            win = -fb > out_v[inner]
-            out_t[inner[win]], out_v[inner[win]] = xb[win], -fb[win]
-        return out_t, out_v
-
-    def _brent_scalar(self, i, lo, hi, key, sign):
-        """:meth:`_brent_extrema` on a segment without series, one search at a time."""
-        from scipy.optimize import minimize_scalar
-        funcs: dict = {}
-        out_t, out_v = np.empty(len(lo)), np.empty(len(lo))
-        for r, (ta, tb, is_x, sg) in enumerate(zip(lo.tolist(), hi.tolist(), key.tolist(), sign.tolist())):
-            f = funcs.get((is_x, sg))
-            if f is None:
-                seg, name = self.segs[i], "x" if is_x else "force"
-                f = funcs[(is_x, sg)] = (lambda t, seg=seg, name=name, sg=sg: -sg * float(seg.sample(t)[name][0]))
-            cands = [(ta, -f(ta)), (tb, -f(tb))]
-            if tb > ta:
-                res = minimize_scalar(f, bounds=(ta, tb), method="bounded",
-                                      options={"xatol": 1e-12 * max(1.0, abs(tb)), "maxiter": 200})
-                cands.append((float(res.x), -float(res.fun)))
-            out_t[r], out_v[r] = max(cands, key=lambda c: c[1])
-        return out_t, out_v
+        """Bounded Brent search of sign·key on [lo, hi] of segment i, plus both ends
+        (see :func:`~semidamp.analysis.intervals.brent_extrema`)."""
+        return brent_extrema(self.segs[i], self._series(i), lo, hi, key, sign)
 
     # ---- band crossing ----------------------------------------------------------
     def crossing(self, piece: int, ta: float, tb: float, fa: float, fb: float, sgn: float, level: float) -> float:
@@ -364,18 +318,18 @@ class DenseRefiner:
             hi = np.maximum(np.maximum(left, right), p.max(axis=0))
             lo = np.minimum(np.minimum(left, right), p.min(axis=0))
             plain = ~((hi > 0) & (lo < 0))
-            energy += float(np.dot(_WEIGHTS @ np.abs(p) * dt, plain))
+            energy += float(np.dot(WEIGHTS @ np.abs(p) * dt, plain))
             split = np.flatnonzero(~plain)
             if len(split):
                 energy += self._split(i, split, "energy", fd, -math.inf)
             if sq is None or seg.t1 <= t_from:
                 continue
             e = nv["force"] - fd
-            w = _WEIGHTS @ (e * e) * dt
-            if seg.t0 + _NODES[0] * dt[0] >= t_from:
+            w = WEIGHTS @ (e * e) * dt
+            if seg.t0 + NODES[0] * dt[0] >= t_from:
                 sq += float(w.sum())
                 continue
-            ok = (seg.t[:-1] + _NODES[:, None] * dt >= t_from).all(axis=0)
+            ok = (seg.t[:-1] + NODES[:, None] * dt >= t_from).all(axis=0)
             sq += float(np.dot(w, ok))
             if not ok.all():
                 sq += self._split(i, np.flatnonzero(~ok), "sqerr", fd, t_from)
@@ -388,14 +342,14 @@ class DenseRefiner:
 
     def _table_integrals(self, tab, gx, fd, t_from) -> tuple[float, float]:
         """The two integrals over the intervals of the short segments, in one pass."""
-        nodes = np.broadcast_to(_NODES, (len(tab), 5))
+        nodes = np.broadcast_to(NODES, (len(tab), 5))
         v = {k: poly_eval(tab.coef[k], nodes) for k in ("xdot", "force", "command")}
         p = v["command"] * v["xdot"]
         left, right = gx[tab.row], gx[tab.row + 1]
         hi = np.maximum(np.maximum(left, right), p.max(axis=1))
         lo = np.minimum(np.minimum(left, right), p.min(axis=1))
         plain = ~((hi > 0) & (lo < 0))
-        energy = float(np.dot(np.abs(p) @ _WEIGHTS * tab.dt, plain))
+        energy = float(np.dot(np.abs(p) @ WEIGHTS * tab.dt, plain))
         k = np.flatnonzero(~plain)
         if len(k):
             energy += split_integral(tab.t0[k], tab.dt[k], tab.take(k), "energy", fd, -math.inf)
@@ -403,8 +357,8 @@ class DenseRefiner:
             return energy, 0.0
         live = tab.t1 > t_from
         e = v["force"] - fd
-        w = (e * e) @ _WEIGHTS * tab.dt
-        ok = live & (tab.t0[:, None] + _NODES * tab.dt[:, None] >= t_from).all(axis=1)
+        w = (e * e) @ WEIGHTS * tab.dt
+        ok = live & (tab.t0[:, None] + NODES * tab.dt[:, None] >= t_from).all(axis=1)
         sq = float(np.dot(w, ok))
         k = np.flatnonzero(live & ~ok)
         if len(k):
@@ -423,7 +377,7 @@ class DenseRefiner:
         ser = self._series(i, j, command=kind == "energy")
         if ser is not None:
             return split_integral(seg.t[j], dt, ser, kind, fd, t_from)
-        U = ua[:, None] + (1.0 - ua[:, None]) * _PROBES
+        U = ua[:, None] + (1.0 - ua[:, None]) * PROBES
         d = self._values(seg, j, U)
         signed = integrand(kind, d, fd)[1]
         r, g = np.nonzero(signed[:, :-1] * signed[:, 1:] < 0)

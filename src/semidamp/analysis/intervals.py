@@ -18,9 +18,9 @@ import math
 
 import numpy as np
 
-from .series import poly_eval, poly_root, shifted_offset
+from .series import bounded_min, poly_eval, poly_root, shifted_offset
 
-__all__ = ["IntervalTable", "SHORT", "best_on_intervals", "split_integral", "quadrature", "integrand", "static_linear", "law_gains"]
+__all__ = ["IntervalTable", "SHORT", "best_on_intervals", "brent_extrema", "split_integral", "quadrature", "integrand", "static_linear", "law_gains"]
 
 #: Segments with at most this many grid points go into the table.
 SHORT = 64
@@ -259,3 +259,73 @@ def integrand(kind: str, d: dict, fd: float):
         return np.abs(p), p
     e = d["force"] - fd
     return e * e, np.ones_like(e)
+
+
+def brent_extrema(seg, ser, lo, hi, key, sign):
+    """Bounded Brent search (scipy's ``fminbound``) of sign·key on [lo, hi] of one
+    segment, plus both ends: the best (t, sign·key) of the three.
+
+    Used where the state jumps at the samples (lag-0 speed mode), where the supremum is
+    a one-sided limit. The objective is the series on the interval that
+    :meth:`~semidamp.sim.result.Segment.state` picks (right limits), by Horner's rule;
+    :func:`~semidamp.analysis.series.bounded_min` runs all searches at once.
+
+    Parameters
+    ----------
+    seg : Segment
+    ser : dict of ndarray or None
+        Coefficients of ``"x"`` and ``"force"`` on every interval of the segment; None
+        (no series) evaluates the segment's own dense solution, one search at a time.
+    lo, hi : ndarray, shape (M,)
+        Ranges [s].
+    key, sign : ndarray, shape (M,)
+        True for x (else F_e); +1 for a maximum, −1 for a minimum.
+
+    Returns
+    -------
+    t, value : ndarray
+        The best instant [s] and sign·value [m or N] of each range.
+    """
+    if ser is None:
+        return _brent_scalar(seg, lo, hi, key, sign)
+    grid, last = seg.t, len(seg.t) - 2
+    coef = np.stack([ser["force"][:, ::-1], ser["x"][:, ::-1]])     # descending, for Horner
+    neg = -sign
+
+    def f(t, idx):                               # −sign·key(t)
+        j = np.clip(np.searchsorted(grid, t, side="right") - 1, 0, last)
+        u = (t - grid[j]) / (grid[j + 1] - grid[j])
+        c = coef[key[idx].astype(int), j]
+        s = neg[idx]
+        acc = np.zeros(len(t))
+        for k in range(c.shape[1]):
+            acc = acc * u + s * c[:, k]
+        return acc
+    every = np.arange(len(lo))
+    va, vb = -f(lo, every), -f(hi, every)
+    out_t, out_v = np.where(vb > va, hi, lo), np.where(vb > va, vb, va)
+    inner = np.flatnonzero(hi > lo)
+    if len(inner):
+        xatol = 1e-12 * np.maximum(1.0, np.abs(hi[inner]))
+        xb, fb = bounded_min(lambda t, idx: f(t, inner[idx]), lo[inner], hi[inner], xatol)
+        win = -fb > out_v[inner]
+        out_t[inner[win]], out_v[inner[win]] = xb[win], -fb[win]
+    return out_t, out_v
+
+
+def _brent_scalar(seg, lo, hi, key, sign):
+    """:func:`brent_extrema` on the segment's own dense evaluator, one search at a time."""
+    from scipy.optimize import minimize_scalar
+    out_t, out_v = np.empty(len(lo)), np.empty(len(lo))
+    for r, (ta, tb, is_x, sg) in enumerate(zip(lo.tolist(), hi.tolist(), key.tolist(), sign.tolist())):
+        name = "x" if is_x else "force"
+
+        def f(t, name=name, sg=sg):
+            return -sg * float(seg.sample(t)[name][0])
+        cands = [(ta, -f(ta)), (tb, -f(tb))]
+        if tb > ta:
+            res = minimize_scalar(f, bounds=(ta, tb), method="bounded",
+                                  options={"xatol": 1e-12 * max(1.0, abs(tb)), "maxiter": 200})
+            cands.append((float(res.x), -float(res.fun)))
+        out_t[r], out_v[r] = max(cands, key=lambda c: c[1])
+    return out_t, out_v
