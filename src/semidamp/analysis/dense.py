@@ -342,8 +342,7 @@ class DenseRefiner:
 
     def _table_integrals(self, tab, gx, fd, t_from) -> tuple[float, float]:
         """The two integrals over the intervals of the short segments, in one pass."""
-        nodes = np.broadcast_to(NODES, (len(tab), 5))
-        v = {k: poly_eval(tab.coef[k], nodes) for k in ("xdot", "force", "command")}
+        v = tab.node_values(NODES)
         p = v["command"] * v["xdot"]
         left, right = gx[tab.row], gx[tab.row + 1]
         hi = np.maximum(np.maximum(left, right), p.max(axis=1))

@@ -60,8 +60,14 @@ class IntervalTable:
     row, seg, t0, dt, t1 : ndarray, shape (N,)
         Per interval: its first row in the log, its segment, its start [s], its length
         [s] and the end of its segment [s].
+    ke, be, gx, gv : ndarray, shape (N,)
+        Per interval: F_e = ke x + be ẋ [N/m, N·s/m] and F_c = p + gx x + gv ẋ
+        [N/m, N·s/m] (gx = gv = 0 for a held command).
     coef : dict of ndarray, shape (N, K+1)
-        ``"x"``, ``"xdot"``, ``"force"`` and ``"command"``: ascending coefficients in u.
+        ``"x"`` and ``"xdot"``: ascending coefficients in u (F_e and F_c follow from
+        them, :meth:`take`, so the table holds two such arrays).
+    offset : ndarray, shape (N, P)
+        Coefficients in u of p(t) (a law's offset) or the held command [N].
     """
 
     def __init__(self, segments, start) -> None:
@@ -90,44 +96,55 @@ class IntervalTable:
             powers[:, 1:] = dt[:, None]
             np.cumprod(powers, axis=1, out=powers)
             cx, cv = (z @ r0) * powers, (z @ r1) * powers
+            m = len(dt)
             law = first.law
-            if law is None:
-                held = np.concatenate([s.command[:-1] if s.command is not None else s.z[:-1, 2] for s in segs])
-                cc = np.zeros_like(cx)
-                cc[:, 0] = held
-            else:
+            if law is None:                       # the held command
+                gx = gv = 0.0
+                off = np.concatenate([s.command[:-1] if s.command is not None else s.z[:-1, 2]
+                                      for s in segs])[:, None]
+            else:                                 # F_c = p(t) + g_x x + g_v ẋ
                 gx, gv = law_gains(first)
-                cc = gx * cx + gv * cv
                 off = shifted_offset(law.offset, t0, dt)
-                cc[:, :off.shape[1]] += off
             t1 = np.repeat([s.t1 for s in segs], lens)
-            blocks.append((rows, idx, t0, dt, t1, cx, cv, first.ke * cx + first.be * cv, cc))
+            scalars = [np.full(m, v) for v in (first.ke, first.be, gx, gv)]
+            blocks.append([rows, idx, t0, dt, t1, *scalars, cx, cv, off])
         self.segs = np.array(sorted({int(i) for b in blocks for i in np.unique(b[1])}), dtype=int)
         if not blocks:
-            self.row = self.seg = np.zeros(0, dtype=int)
-            self.t0 = self.dt = self.t1 = np.zeros(0)
-            self.coef = {k: np.zeros((0, 1)) for k in ("x", "xdot", "force", "command")}
-            return
-        width = max(b[5].shape[1] for b in blocks)
-        cat = [np.concatenate(parts) for parts in zip(*[b[:5] for b in blocks])]
+            blocks = [[np.zeros(0, dtype=int)] * 2 + [np.zeros(0)] * 7 + [np.zeros((0, 1))] * 3]
+        cat = [np.concatenate(parts) for parts in zip(*[b[:9] for b in blocks])]
         order = np.argsort(cat[0], kind="stable")
-        self.row, self.seg, self.t0, self.dt, self.t1 = (a[order] for a in cat)
-        self.coef = {}
-        for k, name in enumerate(("x", "xdot", "force", "command")):
-            c = np.zeros((len(order), width))
-            pos = 0
-            for b in blocks:
-                m = len(b[0])
-                c[pos:pos + m, :b[5 + k].shape[1]] = b[5 + k]
-                pos += m
-            self.coef[name] = c[order]
+        (self.row, self.seg, self.t0, self.dt, self.t1, self.ke, self.be, self.gx,
+         self.gv) = (a[order] for a in cat)
+        self.coef = {name: _padded([b[k] for b in blocks], order) for k, name in ((9, "x"), (10, "xdot"))}
+        self.offset = _padded([b[11] for b in blocks], order)
 
     def __len__(self) -> int:
         return len(self.row)
 
     def take(self, k) -> dict:
-        """Coefficient rows k of every output."""
-        return {name: c[k] for name, c in self.coef.items()}
+        """Coefficients (in u) of x, ẋ, F_e and F_c on the intervals k of the table."""
+        cx, cv = self.coef["x"][k], self.coef["xdot"][k]
+        cc = self.gx[k, None] * cx + self.gv[k, None] * cv
+        cc[:, :self.offset.shape[1]] += self.offset[k]
+        return {"x": cx, "xdot": cv, "force": self.ke[k, None] * cx + self.be[k, None] * cv, "command": cc}
+
+    def node_values(self, nodes) -> dict:
+        """x, ẋ, F_e and F_c at the fractions ``nodes`` of every interval, shape (N, len(nodes))."""
+        u = np.broadcast_to(nodes, (len(self), len(nodes)))
+        x, v = poly_eval(self.coef["x"], u), poly_eval(self.coef["xdot"], u)
+        c = self.gx[:, None] * x + self.gv[:, None] * v + poly_eval(self.offset, u)
+        return {"x": x, "xdot": v, "force": self.ke[:, None] * x + self.be[:, None] * v, "command": c}
+
+
+def _padded(parts, order) -> np.ndarray:
+    """Rows of the blocks' coefficient arrays, zero-padded to the widest, in ``order``."""
+    width = max(p.shape[1] for p in parts)
+    out = np.zeros((sum(len(p) for p in parts), width))
+    pos = 0
+    for p in parts:
+        out[pos:pos + len(p), :p.shape[1]] = p
+        pos += len(p)
+    return out[order]
 
 
 def best_on_intervals(tj, tj1, ser, lo, hi, key, sign, task):
