@@ -221,7 +221,10 @@ def split_integral(t0, dt, ser, kind: str, fd: float, t_from: float) -> float:
     if n == 0:
         return 0.0
     keys = ("command", "xdot") if kind == "energy" else ("force",)
-    U = ua[:, None] + (1.0 - ua[:, None]) * PROBES
+    if ua.any():
+        U = ua[:, None] + (1.0 - ua[:, None]) * PROBES
+    else:                                        # whole intervals: one matrix product
+        U = np.broadcast_to(PROBES, (n, len(PROBES)))
     d = {k: poly_eval(ser[k], U) for k in keys}
     signed = integrand(kind, d, fd)[1]
     r, g = np.nonzero(signed[:, :-1] * signed[:, 1:] < 0)
