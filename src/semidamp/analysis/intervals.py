@@ -39,8 +39,7 @@ def static_linear(law) -> bool:
 def law_gains(seg) -> tuple[float, float]:
     """g_x [N/m], g_v [N·s/m] of a linear law on a segment: F_c = p(t) + g_x x + g_v ẋ
     with the force F = k_e x + b_e ẋ fed back (eqs. 3, 9)."""
-    law = seg.law
-    return law.kx + law.kF * seg.ke, law.kv + law.kF * seg.be - law.bv0
+    return seg.law.feedback(seg.ke, seg.be)
 
 
 class IntervalTable:

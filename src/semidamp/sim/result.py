@@ -12,7 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.polynomial import polynomial as P
 
 from ..control.base import Law
 from ..results import Event, Log
@@ -95,12 +94,15 @@ class Segment:
         """Terms of the Taylor series of ``expm(A s)`` that reach rounding for |s| <= span [s].
 
         None for a nonlinear segment, or where ρ·span > 2 (ρ the spectral radius of the
-        (x, ẋ) block [1/s]), where the series would need too many terms.
+        dynamic block [1/s]: x, ẋ and a law's internal state), where the series would
+        need too many terms.
         """
         if self.A is None:
             return None
         if self._rho is None:
-            self._rho = spectral_radius2(self.A)
+            n = 2 if self.law is None or self.law.state is None else 2 + self.law.state.size
+            self._rho = (spectral_radius2(self.A) if n == 2 else
+                         float(np.max(np.abs(np.linalg.eigvals(self.A[:n, :n])))))  # with the law's ξ
         rs = self._rho * float(span)
         if not rs <= 2.0:
             return None
@@ -215,7 +217,7 @@ class Segment:
         if self.law is not None:
             law = self.law
             bv = law.damping(x)
-            cmd = (P.polyval(t, law.offset) + law.kx * x + law.kv * v + law.kF * force - bv * v)
+            cmd = law.evaluate(t, x, v, force)      # eq. (3)/(9), on arrays
             if law.state is not None:
                 cmd = cmd + np.asarray(held, dtype=float)
             return force, cmd, bv
