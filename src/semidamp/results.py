@@ -21,7 +21,7 @@ import io
 import math
 import os
 from dataclasses import dataclass, field, fields, replace
-from typing import Any, Mapping
+from typing import Any, Mapping, NamedTuple
 
 import numpy as np
 
@@ -36,8 +36,7 @@ ESTIMATE_COLUMNS = ("k_hat", "b_hat", "x_fd")
 _OPTIONAL = ("command", "mode", "in_contact", "damping") + ESTIMATE_COLUMNS
 
 
-@dataclass(frozen=True)
-class Event:
+class Event(NamedTuple):
     """A located switching event.
 
     Parameters

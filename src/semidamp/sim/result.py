@@ -239,11 +239,12 @@ class Segment:
         n = len(self.t)
         x, v = self.z[:, 0], self.z[:, 1]
         held = self._third(self.z) if self.law is None or self.law.state is not None else None
-        j = np.arange(n).clip(0, max(n - 2, 0))
+        j = np.minimum(np.arange(n), max(n - 2, 0))
         f, c, b = self.outputs(self.t, x, v, held, j)
         mode = np.full(n, self.law.mode) if self.law is not None else self.mode[j]
         return {"t": self.t, "x": x, "xdot": v, "force": f, "command": c, "mode": mode,
-                "in_contact": np.full(n, self.contact), "damping": np.broadcast_to(b, self.t.shape)}
+                "in_contact": np.full(n, self.contact),
+                "damping": b if np.ndim(b) else np.full(n, float(b))}
 
 
 @dataclass
