@@ -30,7 +30,13 @@ __all__ = ["measurement_matrix", "shift_polynomial", "continuous_matrix", "regio
 
 
 def measurement_matrix(ke: float, be: float) -> np.ndarray:
-    """C_y (3 × 2) with y = [x, ẋ, F] = C_y [x, ẋ] and F = ke x + be ẋ (eq. 2)."""
+    """C_y (3 × 2) with y = [x, ẋ, F] = C_y [x, ẋ] and F = ke x + be ẋ (eq. 2).
+
+    Parameters
+    ----------
+    ke, be : float
+        Contact stiffness [N/m] and damping [N·s/m] of the region (0 out of contact).
+    """
     return np.array([[1.0, 0.0], [0.0, 1.0], [ke, be]])
 
 
@@ -53,6 +59,22 @@ def continuous_matrix(plant, law: Law, ke: float, be: float, t0: float) -> np.nd
     The plant's (A, B) (eq. 1 with F_e = k x + b ẋ) closed by the law with F measured
     ideally: F_c = p(t) + K_x x + K_v ẋ + C ξ (eqs. 3, 9; :meth:`Law.feedback`), on
     z = [x, ẋ, ξ, 1, τ, …] with τ = t − t₀.
+
+    Parameters
+    ----------
+    plant : Plant
+        Eq. (1).
+    law : Law
+        The controller's law in the region (its ``state``, if any, continuous-time).
+    ke, be : float
+        Contact stiffness [N/m] and damping [N·s/m] of the region.
+    t0 : float
+        Start of the piece [s]; p(t) is re-expanded around it.
+
+    Returns
+    -------
+    ndarray, shape (2 + n_ξ + len(offset), same)
+        ż = Z z; the first 2 + n_ξ rows are the dynamics, the rest the polynomial input.
     """
     A, B = plant.state_matrices(ke, be)
     q = shift_polynomial(law.offset, t0)
@@ -80,7 +102,20 @@ def continuous_matrix(plant, law: Law, ke: float, be: float, t0: float) -> np.nd
 
 def region_accel(plant, law: Law, ke: float, be: float) -> tuple[float, float, float]:
     """(K_x, K_v, B_1) of M ẍ = p(t) + K_x x + (K_v − B_1 x) ẋ in a region whose damping
-    depends on x (b_v = b_v0 + b_v1 (x − x_c)); eq. (1) with eq. (9), F measured ideally."""
+    depends on x (b_v = b_v0 + b_v1 (x − x_c)); eq. (1) with eq. (9), F measured ideally.
+
+    Parameters
+    ----------
+    plant : Plant
+    law : Law
+        A static law (no internal state).
+    ke, be : float
+        Contact stiffness [N/m] and damping [N·s/m] of the region.
+
+    Returns
+    -------
+    K_x [N/m], K_v [N·s/m], B_1 [N·s/m²] : float
+    """
     if law.state is not None:
         raise ValueError("a law with internal state must be affine (b_v1 = 0)")
     A, _ = plant.state_matrices(ke, be)
@@ -92,7 +127,24 @@ def region_accel(plant, law: Law, ke: float, be: float) -> tuple[float, float, f
 def discrete_closed_loop(Phi: np.ndarray, Gamma: np.ndarray, Cy: np.ndarray, D: np.ndarray,
                          state=None) -> np.ndarray:
     """[[Φ + Γ D C_y, Γ C], [B C_y, A]]: plant s_{k+1} = Φ s_k + Γ u_k, y_k = C_y s_k,
-    controller u_k = D y_k + C ξ_k, ξ_{k+1} = A ξ_k + B y_k (``state`` = (A, B, C) or None)."""
+    controller u_k = D y_k + C ξ_k, ξ_{k+1} = A ξ_k + B y_k.
+
+    Parameters
+    ----------
+    Phi, Gamma : ndarray
+        The plant's one-period transition (n_s × n_s) and input (n_s × 1) matrices.
+    Cy : ndarray
+        Measurement matrix (3 × n_s).
+    D : ndarray
+        The controller's feedthrough (1 × 3).
+    state : (A, B, C) or None
+        The controller's discrete state, if any.
+
+    Returns
+    -------
+    ndarray
+        The closed-loop matrix on [s, ξ].
+    """
     top = Phi + Gamma @ D @ Cy
     if state is None:
         return top
@@ -119,7 +171,18 @@ def _discrete_state(law: Law, T: float):
 
 def sampled_matrix(plant, law: Law, ke: float, be: float, T: float) -> np.ndarray:
     """Closed-loop matrix of the sampled force loop over one period (zero-order hold of
-    F_c; b_v frozen at b_v0) on [x, ẋ, ξ]."""
+    F_c; b_v frozen at b_v0) on [x, ẋ, ξ].
+
+    Parameters
+    ----------
+    plant : Plant
+    law : Law
+        The law in the region (a ``state``, if any, updated every T).
+    ke, be : float
+        Contact stiffness [N/m] and damping [N·s/m] of the region.
+    T : float
+        Control period [s].
+    """
     from scipy.linalg import expm  # imported where used: import semidamp stays light
     E = expm(plant.held_input_matrix(ke, be) * T)
     return discrete_closed_loop(E[:2, :2], E[:2, 2:], measurement_matrix(ke, be), _law_rows(law),
@@ -128,7 +191,15 @@ def sampled_matrix(plant, law: Law, ke: float, be: float, T: float) -> np.ndarra
 
 def velocity_plant(lag: float, T: float) -> tuple[np.ndarray, np.ndarray]:
     """(Φ, Γ) of a velocity-controlled robot over one period: τ v̇ = v_r − v, ẋ = v, with
-    v_r held (exact); for τ = 0 the velocity jumps to v_r at the sample."""
+    v_r held (exact); for τ = 0 the velocity jumps to v_r at the sample.
+
+    Parameters
+    ----------
+    lag : float
+        τ [s], >= 0.
+    T : float
+        Period [s].
+    """
     a = math.exp(-T / lag) if lag > 0 else 0.0
     phi = lag * (1.0 - a)
     return np.array([[1.0, phi], [0.0, a]]), np.array([[T - phi], [1.0 - a]])
@@ -136,8 +207,20 @@ def velocity_plant(lag: float, T: float) -> tuple[np.ndarray, np.ndarray]:
 
 def delay_line(A, B, C, D, d: int):
     """A discrete system (A, B, C, D) followed by a delay of d samples: its output enters
-    a shift register q₁…q_d and the delayed output is q_d. Returns the (A, B, C, D) of
-    the series, on [ξ, q₁…q_d]."""
+    a shift register q₁…q_d and the delayed output is q_d.
+
+    Parameters
+    ----------
+    A, B, C, D : ndarray
+        The system (C and D have one row).
+    d : int
+        Delay [samples], >= 0.
+
+    Returns
+    -------
+    A, B, C, D : ndarray
+        The series, on [ξ, q₁…q_d].
+    """
     if d == 0:
         return A, B, C, D
     n, m = A.shape[0], B.shape[1]
@@ -154,10 +237,21 @@ def delay_line(A, B, C, D, d: int):
 
 def speed_matrix(speed, law: Law, ke: float, be: float, lag: float, delay: int = 0) -> np.ndarray:
     """Closed-loop matrix of the speed-mode loop (section 5.2) over one period, on
-    [x, ẋ, speed-mode state, ξ, q₁…q_d]: ``speed`` is the
-    :class:`~semidamp.control.speed.SpeedMode` wrapping the force law ``law``; the robot
-    delays the reference by ``delay`` periods and follows it through the lag τ
-    (saturation and acceleration limits left out)."""
+    [x, ẋ, speed-mode state, ξ, q₁…q_d] (saturation and acceleration limits left out).
+
+    Parameters
+    ----------
+    speed : SpeedMode
+        The PC-side speed mode (its period T and mass M).
+    law : Law
+        The force law it wraps, in the region.
+    ke, be : float
+        Contact stiffness [N/m] and damping [N·s/m] of the region.
+    lag : float
+        The robot's velocity lag τ [s].
+    delay : int
+        The robot's command delay [periods].
+    """
     T = speed.period
     Phi, Gamma = velocity_plant(lag, T)
     A, B, C, D = delay_line(*speed.linear(_law_rows(law), _discrete_state(law, T)), delay)
