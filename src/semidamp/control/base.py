@@ -316,8 +316,17 @@ def _compile(ctrl, guards):
                 return ((p2 * t + p1) * t + p0) + kx * x + kv * xdot + kF * force - bv * xdot, mode, bv  # eq. (3)/(9)
             return f
 
+    if len(coef) == 2:                     # e.g. the surface and x = x_fd of eq. (9)
+        (ax, av, a0), (bx, bv_, b0) = coef
+
+        def region(x, xdot):
+            return (1 if ax * x + av * xdot + a0 >= 0.0 else -1, 1 if bx * x + bv_ * xdot + b0 >= 0.0 else -1)
+    else:
+        def region(x, xdot):
+            return tuple([1 if cx * x + cv * xdot + c0 >= 0.0 else -1 for cx, cv, c0 in coef])
+
     def f(t, x, xdot, force):
-        signs = tuple([1 if cx * x + cv * xdot + c0 >= 0.0 else -1 for cx, cv, c0 in coef])
+        signs = region(x, xdot)
         _, kx, kv, kF, bv0, bv1, xc, mode, rev = laws.get(signs) or lookup(signs)
         bv = bv0 + bv1 * (x - xc)
         acc = 0.0

@@ -30,8 +30,9 @@ class ForceController(PiecewiseController):
 
     def _base(self, bv0: float = 0.0, bv1: float = 0.0, xc: float = 0.0) -> Law:
         fd, kp2 = self.force_desired, self.kp2
-        # eq. (3)/(9): F_d + k_p2 (F_d − F) − (b_f + b_v) ẋ
-        return Law(offset=((1.0 + kp2) * fd,), kF=-kp2, kv=-self.bf, bv0=bv0, bv1=bv1, xc=xc, mode=CONTACT)
+        # eq. (3)/(9): F_d + k_p2 (F_d − F) − (b_f + b_v) ẋ  (Law's fields in order:
+        # offset, k_x, k_v, k_F, b_v0, b_v1, x_c, mode; positional, as x_fd moves every sample)
+        return Law(((1.0 + kp2) * fd,), 0.0, -self.bf, -kp2, bv0, bv1, xc, CONTACT)
 
     def guards(self) -> tuple[Guard, ...]:
         """None: one law everywhere."""
