@@ -16,7 +16,7 @@ import numpy as np
 from ..control.base import law_function
 from .common import RowBuffer, sampler
 from .engine import Switching
-from .linear import expm, spectral_radius2
+from .linear import spectral_radius2
 from .propagate import HeldInput2
 from .result import Event, Segment
 
@@ -33,9 +33,7 @@ class _Region:
         self.A = plant.held_input_matrix(ke, be)
         self.h = h
         self.exact = HeldInput2(plant.mass, plant.friction + be, ke)
-        p = expm(self.A * h)
-        # Python floats: arithmetic on NumPy scalars would cost ~10x in the hot loop
-        self.c = tuple(float(p[i, j]) for i, j in ((0, 0), (0, 1), (0, 2), (1, 0), (1, 1), (1, 2)))
+        self.c = self.exact.coefficients(h)      # Python floats: the hot loop's step
         self.accel = self.exact.accel
 
 

@@ -15,8 +15,8 @@ the contact force, so the motion is piecewise linear with closed-form pieces:
 - a limit: v̇ = ±a while |v_r − v| > a τ (until v = v_r when τ = 0), then the lag.
 
 Each piece is propagated exactly by the closed form of z = [x, ẋ, w] (w = v_r or ±a;
-:func:`closed_form`, equal to the matrix exponential, and its scalar twin, equal to it
-to rounding), and contact/release are located on it by the event engine.
+:func:`advance`, equal to the matrix exponential; on floats in the loop, on arrays
+for the dense solution), and contact/release are located on it by the event engine.
 """
 
 from __future__ import annotations
@@ -41,23 +41,27 @@ def _lag(tau: float) -> np.ndarray:
 
 
 def closed_form(kind: str, lag: float):
-    """Vectorised exact propagator ``f(z, dt)`` of one kind of piece (z rows [x, ẋ, w])."""
-    if kind == "const":
-        def f(z, dt):
-            z = np.atleast_2d(z)
-            return np.column_stack([z[:, 0] + z[:, 1] * dt, z[:, 1], z[:, 2]])
-    elif kind == "accel":
-        def f(z, dt):
-            z = np.atleast_2d(z)
-            return np.column_stack([z[:, 0] + z[:, 1] * dt + 0.5 * z[:, 2] * dt * dt,
-                                    z[:, 1] + z[:, 2] * dt, z[:, 2]])
-    else:
-        def f(z, dt):
-            z = np.atleast_2d(z)
-            e = np.exp(-np.asarray(dt) / lag)
-            gap = z[:, 1] - z[:, 2]
-            return np.column_stack([z[:, 0] + z[:, 2] * dt + gap * lag * (1.0 - e), z[:, 2] + gap * e, z[:, 2]])
+    """Vectorised exact propagator ``f(z, dt)`` of one kind of piece (z rows [x, ẋ, w]):
+    :func:`advance` on arrays."""
+    def f(z, dt):
+        z = np.atleast_2d(z)
+        x, v, _ = advance(kind, z[:, 0], z[:, 1], z[:, 2], dt, lag, np.exp)
+        return np.column_stack([x, np.broadcast_to(v, x.shape), z[:, 2]])
     return f
+
+
+def advance(kind: str, x, v, w, dt, lag: float, exp=math.exp):
+    """(x, ẋ, ẍ) after dt of one piece (the one home of the closed forms): ``"const"``
+    ẋ = v; ``"accel"`` v̇ = w; ``"lag"`` τ v̇ = w − v. On floats (``exp = math.exp``) or
+    arrays (``exp = np.exp``); x [m], v [m/s], w [m/s or m/s²], dt [s], lag τ [s]."""
+    if kind == "const":
+        return x + v * dt, v, 0.0
+    if kind == "accel":
+        return x + v * dt + 0.5 * w * dt * dt, v + w * dt, w
+    e = exp(-dt / lag)
+    gap = v - w
+    v1 = w + gap * e
+    return x + w * dt + gap * lag * (1.0 - e), v1, (w - v1) / lag
 
 
 def velocity_pieces(v: float, v_ref: float, lag: float, accel_limit: float, dt: float):
@@ -102,19 +106,6 @@ class DelayLine:
             return value
         q.append(value)
         return q.popleft()
-
-
-def _advance(kind: str, x: float, v: float, w: float, dt: float, lag: float) -> tuple[float, float, float]:
-    """(x, ẋ, ẍ) after dt of one piece, on floats (the same closed forms as
-    :func:`closed_form`)."""
-    if kind == "const":
-        return x + v * dt, v, 0.0
-    if kind == "accel":
-        return x + v * dt + 0.5 * w * dt * dt, v + w * dt, w
-    e = math.exp(-dt / lag)
-    gap = v - w
-    v1 = w + gap * e
-    return x + w * dt + gap * lag * (1.0 - e), v1, (w - v1) / lag
 
 
 def _accel(kind: str, v: float, w: float, lag: float) -> float:
@@ -184,7 +175,7 @@ def run_velocity(scenario, speed, contact, learning, sensors) -> tuple[list[Segm
             seg_kind[0] = kind
             add((tc, x, v, w, mode, bv, u))
             while True:
-                x1, v1, a1 = _advance(kind, x, v, w, t1 - tc, lag)
+                x1, v1, a1 = advance(kind, x, v, w, t1 - tc, lag)
                 if t1 <= tc or not sw.may_cross(x, v, _accel(kind, v, w, lag), x1, v1, a1, t1 - tc):
                     x, v, tc = x1, v1, t1
                     break
