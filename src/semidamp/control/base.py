@@ -298,22 +298,15 @@ def _compile(ctrl, guards):
         (gx, gv, g0), = coef
         kpos, kneg = lookup(_PLUS), lookup(_MINUS)
         if kpos[0] is not None and kneg[0] is not None and kpos[5] == 0.0 == kneg[5]:
-            # the commonest case: both laws affine in the state (b_v = b_v0), so the
-            # damping folds into k_v (the same operations when b_v0 = 0)
+            # the commonest case (one surface, both laws affine in the state with offsets
+            # of degree <= 2): Horner written out as Law.offset_at, and b_v = b_v0 folded
+            # into k_v (the same operations when b_v0 = 0); every other law below
             lpos, lneg = ((*kpos[0], kpos[1], kpos[2] - kpos[4], kpos[3], kpos[7], kpos[4]),
                           (*kneg[0], kneg[1], kneg[2] - kneg[4], kneg[3], kneg[7], kneg[4]))
 
             def f(t, x, xdot, force):
                 p2, p1, p0, kx, kv, kF, mode, bv = lpos if gx * x + gv * xdot + g0 >= 0.0 else lneg
                 return ((p2 * t + p1) * t + p0) + kx * x + kv * xdot + kF * force, mode, bv  # eq. (3)
-            return f
-        if kpos[0] is not None and kneg[0] is not None:
-            # one surface, offsets of degree <= 2: Horner written out, the same
-            # operations as Law.offset_at
-            def f(t, x, xdot, force):
-                (p2, p1, p0), kx, kv, kF, bv0, bv1, xc, mode, _ = kpos if gx * x + gv * xdot + g0 >= 0.0 else kneg
-                bv = bv0 + bv1 * (x - xc)
-                return ((p2 * t + p1) * t + p0) + kx * x + kv * xdot + kF * force - bv * xdot, mode, bv  # eq. (3)/(9)
             return f
 
     if len(coef) == 2:                     # e.g. the surface and x = x_fd of eq. (9)
