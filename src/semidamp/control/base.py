@@ -328,4 +328,5 @@ def _compile(ctrl, guards):
         return acc + kx * x + kv * xdot + kF * force - bv * xdot, mode, bv  # eq. (3)/(9)
     return f
 
+
 _PLUS, _MINUS = (1,), (-1,)
