@@ -6,7 +6,7 @@ of MuJoCo's ``rollout`` argument checks. The ``check_*`` helpers that take a
 dataclass instance write the normalised value back with ``object.__setattr__`` (the
 dataclasses are frozen), so they are meant for ``__post_init__``.
 
-This module imports nothing beyond the standard library: :mod:`semidamp.sensors`
+This module imports nothing beyond the standard library: :mod:`semidamp.signals.filters`
 uses :func:`check_nyquist` too.
 """
 
