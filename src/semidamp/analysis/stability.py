@@ -36,10 +36,12 @@ from ..control.speed import SpeedMode
 from ..plant import make_plant
 
 __all__ = ["stability", "mode_matrices", "mode_laws", "paper_conditions", "stable_intervals", "stable_ke_range",
-           "largest_stable_period", "spectral_map", "BV_POINTS"]
+           "largest_stable_period", "spectral_map", "BV_POINTS", "KE_SCAN"]
 
 #: Number of frozen b_v values per contact mode.
 BV_POINTS = 21
+#: Default k_e scan of :func:`stable_ke_range` [N/m].
+KE_SCAN = np.logspace(0, 7, 57)
 
 
 def _region_law(controller, x: float) -> Law:
@@ -246,7 +248,7 @@ def stable_intervals(scenario, key: str, values, *, refine: int = 40) -> list[li
 
 def stable_ke_range(scenario, values=None) -> list[list[float]]:
     """Intervals of k_e [N/m] over which the scenario's loop is stable."""
-    values = np.logspace(0, 7, 57) if values is None else values
+    values = KE_SCAN if values is None else values
     return stable_intervals(scenario, "stiffness", values)
 
 

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..analysis.stability import KE_SCAN
+
 __all__ = ["PAPER_FIGURES", "CANDIDATES", "LEARNING_SCENARIO", "UR10_CASES", "UR10_KE", "ABLATION",
            "LAMBDA_SWEEP", "SWEEP_METRICS", "UR10_KEYS", "STABILITY_PERIODS", "STABILITY_STIFFNESSES",
            "STABILITY_MAP", "UR10_KE_SCAN", "INTERVAL_GRIDS", "INTERVAL_REFINE", "ur10_environment"]
@@ -80,7 +82,7 @@ STABILITY_PERIODS, STABILITY_STIFFNESSES = np.logspace(-4, -1.5, 26), np.logspac
 STABILITY_MAP = (("section 5.1 gains", "paper-fig8"), ("UR10 gains, balloon", "ur10-balloon-semiactive"),
                  ("UR10 gains, plate", "ur10-plate-semiactive"))
 #: k_e values [N/m] scanned for the stable k_e range of each UR10 case (edges refined).
-UR10_KE_SCAN = np.logspace(0, 7, 57)
+UR10_KE_SCAN = KE_SCAN
 #: Grids of the stable intervals, per swept gain: b_f [N·s/m], k_p2 [-], λ·x_fd [N·s/m].
 INTERVAL_GRIDS = {"bf": np.r_[0.0, np.logspace(0, 4, 25)], "kp2": np.r_[0.0, np.logspace(-2, 3, 25)],
                   "bv0": np.r_[0.0, np.logspace(0, 4, 25)]}
