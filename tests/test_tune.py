@@ -112,18 +112,48 @@ def test_certificate_agrees_with_semidamp_stability_at_50_random_points(box, hol
         assert cert.points > 25 and 0 < cert.unstable < cert.points
 
 
-def test_same_seed_same_result_serial_and_thread_pool():
+def test_same_seed_same_result_serial_thread_and_process_pools_and_dask():
+    distributed = pytest.importorskip("distributed")
     a = _step_tune(budget=12)
     b = _step_tune(budget=12)
     with concurrent.futures.ThreadPoolExecutor(2) as ex:
         c = _step_tune(budget=12, executor=ex)
-    for r in (b, c):
+    with concurrent.futures.ProcessPoolExecutor(2) as ex:
+        p = _step_tune(budget=12, executor=ex)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, protocol="tcp",
+                                  host="127.0.0.1",
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        q = _step_tune(budget=12, executor=client)
+    for r in (b, c, p, q):
         assert r.gains == a.gains
         assert r.validation == a.validation and r.search == a.search
         assert np.array_equal(r.values, a.values, equal_nan=True)
         assert r.certificate.summary() == a.certificate.summary()
     d = _step_tune(budget=12, seed=2)
     assert d.gains != a.gains
+
+
+def test_infeasible_candidates_rank_lexicographically():
+    from semidamp.sweeps.search import PENALTY, TIERS, feasibility_score
+    order = [feasibility_score(1.0, unstable=1e-9),           # any instability is worst …
+             feasibility_score(1.0, failed=1 / 64),           # … then any failed or unsettled run …
+             feasibility_score(1.0, losses=1 / 64),           # … then any contact loss …
+             feasibility_score(1.0, peak_excess=1e6),         # … then a peak over its bound, however far
+             feasibility_score(1e9)]                          # feasible: the objective itself
+    scores = [s for s, _ in order]
+    assert scores == sorted(scores, reverse=True) and scores[-1] == 1e9 < PENALTY <= scores[-2]
+    assert [t for _, t in order] == [*TIERS, None]
+    assert feasibility_score(1.0, failed=0.5)[0] < feasibility_score(1.0, failed=0.75)[0]   # graded in a tier
+    assert feasibility_score(1.0, losses=math.nan)[1] == "contact_losses"
+
+
+def test_when_nothing_is_feasible_convergence_is_not_traded_for_a_smaller_peak():
+    # A bound below the 2 % band: every settled run breaks it, and b_f up to 40000 (ζ ≈ 20)
+    # leaves runs unsettled with smaller peaks. The answer must be a settled one.
+    r = _step_tune(budget=16, max_peak=9.5, free={"controller.bf": "500:40000"})
+    assert not r.feasible
+    assert r.search["violated"] == "peak" and r.search["failed"] == 0 and r.search["contact_losses"] == 0
+    assert r.search["worst_peak_N"] > 9.5
 
 
 def test_max_peak_expressions():

@@ -11,12 +11,16 @@ uncertainty box (the environment) of one objective of :func:`semidamp.contact_me
 - the stability certificate (:mod:`semidamp.sweeps.tune_cert`).
 
 The search is seeded: a Latin-hypercube start over the free box (plus the scenario's own
-gains), then Nelder–Mead (scipy) from the best start, each candidate scored on the
-worst case of a sample of the uncertainty box plus its corners (the adversarial
-corners), with the certificate evaluated on a coarse 3-per-key grid. A constraint
-violated makes the score ``PENALTY·(1 + violation)``, so the search is led back to the
-feasible set. The best candidates then get the full refined certificate and a fresh,
-denser validation sample; the first that passes both is the answer. The same seed gives
+gains), then Nelder–Mead (scipy) from the best start (:mod:`semidamp.sweeps.search`), each
+candidate scored on the worst case of a sample of the uncertainty box plus its corners
+(the adversarial corners), with the certificate evaluated on a coarse 3-per-key grid. An
+infeasible candidate is ranked lexicographically
+(:func:`~semidamp.sweeps.search.feasibility_score`): an unstable mode is worse than a
+failed or unsettled run, which is worse than a contact loss, which is worse than a peak
+over its bound. So the search is led back to the feasible set, and never trades
+convergence for a smaller peak. The best candidates then get the full refined
+certificate and a fresh, denser validation sample; the first that passes both is the
+answer. The same seed gives
 the same result on every executor: each point is simulated on its own.
 """
 
@@ -32,14 +36,13 @@ from typing import Any
 import numpy as np
 
 from ..params import ParameterError, Scenario
+from .search import PENALTY, feasibility_score, minimise
 from .space import Range, make_range, sample_points
 
 __all__ = ["tune", "TuneResult", "OBJECTIVES", "PENALTY", "parse_max_peak", "evaluate_points"]
 
 #: Objective name → the :func:`~semidamp.contact_metrics` key it minimises.
 OBJECTIVES = {"settling": "settling_time_s", "peak": "peak_force_N", "rms": "rms_force_error_N"}
-#: Score of an infeasible candidate: ``PENALTY·(1 + violation)``, above any feasible value.
-PENALTY = 1e12
 _FIELDS = ("settling_time_s", "peak_force_N", "rms_force_error_N", "contact_losses", "success")
 
 
@@ -184,10 +187,6 @@ class TuneResult:
                 "evaluations": self.evaluations, "seed": self.seed, "samples": self.samples}
 
 
-class _Spent(Exception):
-    """The search budget is spent (ends Nelder–Mead)."""
-
-
 def _ranges(spec, what: str) -> list[Range]:
     if spec is None or len(spec) == 0:
         raise ParameterError(what, spec, "empty box: give at least one key=lo:hi")
@@ -232,13 +231,13 @@ def _worst(figs: np.ndarray, metric: int, max_peak: float | None) -> dict:
     losses = np.nan_to_num(figs[:, 3], nan=0.0)
     failed = int(np.sum(~ok))
     worst_peak = float(np.nanmax(peak)) if np.isfinite(peak).any() else None
-    viol = failed / len(figs) + float(losses.sum()) / len(figs)
-    if max_peak is not None and worst_peak is not None:
-        viol += max(0.0, worst_peak / max_peak - 1.0)
+    excess = max(0.0, worst_peak / max_peak - 1.0) if max_peak is not None and worst_peak is not None else 0.0
+    viol = failed / len(figs) + float(losses.sum()) / len(figs) + excess
     return {"worst": float(np.max(obj[ok])) if ok.any() and failed == 0 else None,
             "worst_finite": float(np.max(obj[ok])) if ok.any() else None,
             "worst_peak_N": worst_peak, "contact_losses": int(losses.sum()), "failed": failed,
-            "converged": int(np.sum(ok & (losses == 0))), "points": len(figs), "violation": viol}
+            "converged": int(np.sum(ok & (losses == 0))), "points": len(figs), "violation": viol,
+            "peak_excess": excess}
 
 
 def _map(executor, fn, data, follows, keys, blocks: list[np.ndarray], *extra) -> list:
@@ -352,38 +351,18 @@ def tune(scenario, uncertain: Mapping[str, Any], free: Mapping[str, Any], object
         vals = np.column_stack([np.tile(gains, (len(coarse), 1)), coarse])
         m = np.vstack(_map(executor, margins, data, follows, keys, _blocks(vals, executor)))[:, 0]
         w["coarse_margin"] = float(np.min(m))
-        viol = w["violation"] + (max(0.0, -float(np.min(m))) + 0.01 if np.min(m) <= 0 else 0.0)
-        w["violation"] = viol
-        s = w["worst"] if viol == 0 and w["worst"] is not None else PENALTY * (1.0 + viol)
+        unstable = -float(np.min(m)) + 0.01 if np.min(m) <= 0 else 0.0
+        w["violation"] += unstable
+        s, w["violated"] = feasibility_score(
+            w["worst"], unstable=unstable, failed=w["failed"] / w["points"],
+            losses=w["contact_losses"] / w["points"], peak_excess=w["peak_excess"])
         cache[key] = (s, w)
         if bar is not None:
             bar.update(1)
         return s
 
     try:
-        n_start = max(1, min(budget, max(4, budget // 3)))
-        rng = np.random.default_rng(seeds[2])
-        p = len(fr)
-        lhs = (np.argsort(rng.random((n_start, p)), axis=0) + rng.random((n_start, p))) / n_start
-        starts = [_unit(fr, own)] + list(lhs)
-        scored = [(score(z), i, z) for i, z in enumerate(starts[:budget])]
-        best = min(scored, key=lambda t: (t[0], t[1]))[2]
-        left = budget - len(cache)
-        if left > 1:
-            from scipy.optimize import minimize
-            step = 0.15
-            simplex = np.vstack([best] + [np.clip(best + step * np.eye(p)[j] * (1 if best[j] < 0.5 else -1), 0, 1)
-                                          for j in range(p)])
-
-            def capped(z):
-                if len(cache) >= budget and tuple(_spread(fr, z).tolist()) not in cache:
-                    raise _Spent
-                return score(z)
-            try:
-                minimize(capped, best, method="Nelder-Mead", bounds=[(0.0, 1.0)] * p,
-                         options={"initial_simplex": simplex, "maxfev": 4 * budget, "xatol": 1e-5, "fatol": 0.0})
-            except _Spent:
-                pass
+        minimise(score, len(fr), budget, np.random.default_rng(seeds[2]), start=_unit(fr, own))
         ranked = sorted(cache.items(), key=lambda kv: (kv[1][0], kv[0]))
 
         def validated(gains):
