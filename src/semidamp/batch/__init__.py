@@ -35,7 +35,8 @@ def unsupported(scenario) -> str | None:
     if c.period <= 0:
         return "continuous-time control (the continuous loop stays scalar)"
     if scenario.actuator.mode != "force":
-        return "speed mode (actuator.mode = velocity): not in the batched kernel yet"
+        from .speed import unsupported as speed_unsupported
+        return speed_unsupported(scenario)
     if scenario.estimator.method != "none":
         return f"a learner (estimator.method = {scenario.estimator.method}): not in the batched kernel yet"
     if not scenario.sensor.ideal:
@@ -76,6 +77,18 @@ def _message(code: int, t: float, events: int, limit: float) -> str:
     return "completed"
 
 
+def _figures(vals, status, limit: float) -> tuple[dict, bool, str, str]:
+    """(metrics, success, message, "batch") of one kernel row: its figures ``vals``
+    (``accum.N_OUT``) and status (``sampled.ST_SIZE``)."""
+    from ..analysis.metrics import METRIC_KEYS
+    m = {k: (None if math.isnan(vals[n]) else float(vals[n])) for n, k in enumerate(METRIC_KEYS)}
+    if m["contact_losses"] is not None:
+        m["contact_losses"] = int(m["contact_losses"])
+    m.update(refined=True, resolution_s=float(vals[16]), force_resolution_N=float(vals[17]))
+    msg = _message(int(status[1]), float(status[2]), int(status[3]), limit)
+    return m, bool(status[0]), msg, "batch"
+
+
 def _scalar(scenario):
     from ..analysis import contact_metrics
     from ..sim import simulate
@@ -99,10 +112,15 @@ def run(scenarios, *, fallback: bool = True) -> list[tuple[dict, bool, str, str]
         ``metrics`` has the keys of :func:`semidamp.contact_metrics`; ``path`` is
         ``"batch"`` or ``"scalar"``.
     """
-    from ..analysis.metrics import METRIC_KEYS
     scenarios = list(scenarios)
     out: list = [None] * len(scenarios)
-    idx = [j for j, s in enumerate(scenarios) if unsupported(s) is None]
+    ok = [unsupported(s) is None for s in scenarios]
+    idx = [j for j, s in enumerate(scenarios) if ok[j] and s.actuator.mode == "force"]
+    speed = [j for j, s in enumerate(scenarios) if ok[j] and s.actuator.mode != "force"]
+    if speed:                                   # the speed-mode loop (batch/speed.py)
+        from .speed import run_speed
+        for j, r in zip(speed, run_speed([scenarios[j] for j in speed], fallback=fallback)):
+            out[j] = r
     if idx:
         from .accum import N_OUT
         from .sampled import ST_SIZE, run_batch
@@ -112,14 +130,7 @@ def run(scenarios, *, fallback: bool = True) -> list[tuple[dict, bool, str, str]
         for row, j in enumerate(idx):
             if fallback and ST[row, 4]:
                 continue
-            vals = OUT[row]
-            m = {k: (None if math.isnan(vals[n]) else float(vals[n])) for n, k in enumerate(METRIC_KEYS)}
-            if m["contact_losses"] is not None:
-                m["contact_losses"] = int(m["contact_losses"])
-            m.update(refined=True, resolution_s=float(vals[16]), force_resolution_N=float(vals[17]))
-            ok = bool(ST[row, 0])
-            msg = _message(int(ST[row, 1]), float(ST[row, 2]), int(ST[row, 3]), scenarios[j].sim.divergence_limit)
-            out[j] = (m, ok, msg, "batch")
+            out[j] = _figures(OUT[row], ST[row], scenarios[j].sim.divergence_limit)
     for j, s in enumerate(scenarios):
         if out[j] is None:
             out[j] = (*_scalar(s), "scalar")

@@ -1,0 +1,136 @@
+"""The compiled speed-mode loop against the scalar simulator + contact_metrics, scenario by scenario.
+
+A seeded random set built from the ``ur10-*`` scenarios (section 5.2, speed mode at
+100/125 Hz and faster), with the known environment and ideal sensors: k_e from a
+balloon's to a stiff plate's, b_e down to 0 (bouncing), random gains and λ, the robot's
+lag, command delay, acceleration limit and speed saturation on and off, anti-windup on
+and off, the approach speed, and runs that start in contact or stop at a small
+``sim.max_events``. ``make test`` checks the first ``BATCH_N`` (default 60);
+``BATCH_N=1000`` runs all 1,000.
+"""
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+import semidamp as sd
+from semidamp.analysis.metrics import METRIC_KEYS, RESOLUTION_KEYS
+
+pytest.importorskip("numba")
+from semidamp import batch  # noqa: E402
+from semidamp.batch import speed  # noqa: E402
+
+N = int(os.environ.get("BATCH_N", "60"))
+#: Every figure agrees to this relative error.
+REL = 1e-9
+BASES = ("ur10-balloon-semiactive", "ur10-balloon-bf50", "ur10-balloon-bf500", "ur10-plate-semiactive",
+         "ur10-plate-bf1800", "ur10-balloon-semiactive-real", "ur10-plate-semiactive-real")
+_IDEAL = {"estimator.method": "none", "sensor.force_period": 0.0, "sensor.force_noise": 0.0,
+          "sensor.force_cutoff": 0.0, "sensor.position_noise": 0.0, "sensor.velocity_noise": 0.0}
+
+
+def random_scenarios(n: int, seed: int = 16):
+    """n seeded speed-mode scenarios of the kernel's shape (known environment, ideal sensors)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        o = dict(_IDEAL)
+        o["controller.period"] = float(rng.choice([0.01, 0.008, np.exp(rng.uniform(np.log(1e-3), np.log(1e-2)))]))
+        o["environment.stiffness"] = float(np.exp(rng.uniform(np.log(1e3), np.log(3e5))))
+        o["environment.damping"] = float(rng.choice([0.0, rng.uniform(0, 40)]))
+        o["controller.bf"] = float(rng.uniform(0, 2000))
+        o["controller.kp2"] = float(rng.uniform(1, 50))
+        o["controller.mass"] = float(rng.uniform(2, 30))
+        if rng.random() < 0.5:
+            o["controller.lam"] = float(np.exp(rng.uniform(np.log(1e3), np.log(1e6))))
+            if rng.random() < 0.5:
+                o["controller.bv_max"] = float(rng.uniform(20, 3000))
+        else:
+            o["controller.lam"] = 0.0
+        # τ >= T/2: the scalar refiner has its series there (below, its bounded search of
+        # an extremum is good to ~1e-7 only, so it cannot be the oracle at 1e-9)
+        lag = float(rng.choice([0.0, o["controller.period"] * rng.uniform(0.5, 3.0)]))
+        acc = float(np.exp(rng.uniform(np.log(0.1), np.log(10)))) if lag == 0.0 or rng.random() < 0.6 else math.inf
+        o.update({"actuator.lag": lag, "actuator.accel_limit": acc, "actuator.delay": int(rng.integers(0, 4)),
+                  "actuator.anti_windup": bool(rng.random() < 0.4)})
+        if rng.random() < 0.2:
+            o["actuator.max_speed"] = float(rng.uniform(0.02, 0.2))
+        vel = float(rng.uniform(0.005, 0.1))
+        o.update({"trajectory.velocity": vel, "initial.velocity": vel, "sim.duration": float(rng.uniform(1.0, 3.0))})
+        r = rng.random()
+        if r < 0.1:                                   # starts in contact, at rest or moving
+            o.update({"initial.position": float(rng.uniform(0, 2e-3)), "initial.velocity": float(rng.uniform(-0.05, 0.05)),
+                      "trajectory.start": 0.0, "trajectory.velocity": 0.0})
+        elif r < 0.2:
+            o["sim.max_events"] = int(rng.integers(3, 40))
+        out.append(sd.load_scenario(str(rng.choice(BASES)), o))
+    return out
+
+
+def _close(got, ref) -> bool:
+    if ref is None or got is None or isinstance(ref, bool):
+        return got == ref
+    return math.isclose(got, ref, rel_tol=REL, abs_tol=0.0)
+
+
+@pytest.fixture(scope="module")
+def compared():
+    scns = random_scenarios(N)
+    assert all(speed.unsupported(s) is None for s in scns)
+    got = batch.run(scns, fallback=False)
+    flags = [r is None for r in speed.run_speed(scns)]          # flagged by the kernel
+    rows = []
+    for scn, (m, ok, msg, path), flag in zip(scns, got, flags):
+        res = sd.simulate(scn)
+        rows.append((scn, m, ok, msg, path, flag, sd.contact_metrics(res), res.success, res.message))
+    return rows
+
+
+def test_the_set_has_every_kind_of_run(compared):
+    kinds = {"unstable": 0, "diverged": 0, "bouncing": 0, "max events": 0, "lag": 0, "accel limit": 0,
+             "delay": 0, "settled": 0}
+    for scn, *_, ref, success, message in compared:
+        kinds["unstable"] += not sd.stability(scn)["stable"]
+        kinds["diverged"] += message.startswith("diverged")
+        kinds["max events"] += "max_events" in message
+        kinds["bouncing"] += (ref["contact_losses"] or 0) > 0 and success
+        kinds["lag"] += scn.actuator.lag > 0
+        kinds["accel limit"] += math.isfinite(scn.actuator.accel_limit)
+        kinds["delay"] += scn.actuator.delay > 0
+        kinds["settled"] += ref["settling_time_s"] is not None
+    assert all(kinds.values()), kinds
+
+
+def test_every_metric_equals_the_scalar_path(compared):
+    bad = []
+    for scn, m, ok, msg, path, flag, ref, success, message in compared:
+        assert path == "batch"
+        if flag:                                      # undecidable here: batch.run takes the scalar path
+            continue
+        assert (ok, msg) == (success, message), scn
+        for k in METRIC_KEYS + RESOLUTION_KEYS:
+            if not _close(m[k], ref[k]):
+                bad.append((scn.name, k, m[k], ref[k]))
+    assert not bad, bad[:10]
+
+
+def test_few_runs_are_left_to_the_scalar_path(compared):
+    flagged = sum(1 for row in compared if row[5])
+    assert flagged <= max(1, len(compared) // 50), flagged
+
+
+def test_run_routes_speed_mode_and_falls_back_with_a_reason():
+    ok = sd.load_scenario("ur10-balloon-bf50-real", dict(_IDEAL, **{"sim.duration": 1.5}))
+    learner = sd.load_scenario("ur10-balloon-semiactive", {"sim.duration": 0.5})
+    follower = sd.load_scenario("ur10-balloon-bf50", dict(_IDEAL, **{"sim.duration": 0.5}))
+    assert batch.unsupported(ok) is None
+    assert "learner" in batch.unsupported(learner) and "speed mode" in batch.unsupported(learner)
+    assert "ideal follower" in batch.unsupported(follower)
+    got = batch.run([ok, learner, follower])
+    assert [g[3] for g in got] == ["batch", "scalar", "scalar"]
+    for scn, (m, *_rest) in zip((learner, follower), got[1:]):
+        assert m == sd.contact_metrics(sd.simulate(scn))
+    ref = sd.contact_metrics(sd.simulate(ok))
+    assert all(_close(got[0][0][k], ref[k]) for k in METRIC_KEYS)
