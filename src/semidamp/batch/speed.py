@@ -30,8 +30,8 @@ from numba import njit
 
 from . import accum as A
 from .held import held_coefficients, held_eval
-from .locate import candidate, locate, root_of
-from .sampled import FAIL_CHATTER, FAIL_DIVERGED, FAIL_EVENTS, FAIL_NONE, P_SIZE, ST_SIZE, _law, _nodes
+from .locate import EPS, T_TOL, candidate, root_of
+from .sampled import FAIL_CHATTER, FAIL_DIVERGED, FAIL_EVENTS, FAIL_NONE, P_SIZE, ST_SIZE, _law
 
 __all__ = ["unsupported", "parameters", "run_speed", "run_speed_batch", "PS_SIZE"]
 
@@ -42,6 +42,8 @@ PS_SIZE = P_SIZE + 6
 _MC, _LAG, _ACC, _DELAY, _VMAX, _AW = range(P_SIZE, P_SIZE + 6)
 _CONST, _RAMP, _LAGK = 0, 1, 2          # kinds of piece: ẋ = v; v̇ = ±a; τ v̇ = v_r − v
 _CHATTER = 3                             # sim.engine.CHATTER
+#: Peaks closer than this (relative) tie: see :func:`_tie`.
+TIE = 1e-12
 
 
 def unsupported(scenario) -> str | None:
@@ -131,6 +133,68 @@ def _pieces(v, v_ref, lag, acc, dt):
 
 
 @njit(cache=True)
+def _fdp(which, sign, s, kind, x0, v0, w, lag, ta, t):
+    """(f, f') at t [s] on a piece that starts at (ta, x0, v0): which 0 is the guard
+    (s·x, s·ẋ), 1 its slope (sign·s·ẋ, sign·s·ẍ) (``events._refine``'s ``hboth``, ``fd``)."""
+    x, v, a = _advance(kind, x0, v0, w, t - ta, lag)
+    if which == 0:
+        return s * x, s * v
+    return sign * s * 1.0 * v, sign * s * 1.0 * a
+
+
+@njit(cache=True)
+def _newtonp(which, sign, s, kind, x0, v0, w, lag, ta, a, b, fa, fb):
+    """``events._newton`` on :func:`_fdp`: the root in [a, b], f(a) >= 0 > f(b)."""
+    if fb == 0.0:
+        return b
+    if fa <= 0.0:
+        return a
+    t = b - fb * (b - a) / (fb - fa)
+    for _ in range(100):
+        f, df = _fdp(which, sign, s, kind, x0, v0, w, lag, ta, t)
+        if f == 0.0:
+            return t
+        if f > 0.0:
+            a = t
+        else:
+            b = t
+        step = f / df if df != 0.0 else math.inf
+        tol = T_TOL + 2 * EPS * abs(t)
+        if abs(step) <= tol:
+            return min(max(t - step, a), b)
+        t_new = t - step
+        if not (a < t_new < b):
+            t_new = 0.5 * (a + b)
+            if b - a <= tol:
+                return t_new
+        t = t_new
+    return t
+
+
+@njit(cache=True)
+def _locatep(s, kind, x0, v0, a0, x1, v1, a1, w, lag, ta, tb):
+    """The crossing time [s] of x = 0 out of side s in the piece [ta, tb], or NaN: the
+    rule of ``events.first_crossing_between`` on the piece's closed form, as the scalar
+    loop evaluates it (:func:`_advance`), so the event times are its own to the bit."""
+    kc = candidate(s, x0, v0, a0, x1, v1, a1, tb - ta)
+    if kc == 0:
+        return math.nan
+    ha, hb = s * x0, s * x1
+    da, db = s * v0, s * v1
+    if kc == 1:
+        if ha <= 0.0 and da > 0.0:
+            tm = _newtonp(1, 1.0, s, kind, x0, v0, w, lag, ta, ta, tb, da, db) if db < 0.0 else ta
+            fa = ha if tm == ta else _fdp(0, 1.0, s, kind, x0, v0, w, lag, ta, tm)[0]
+            return _newtonp(0, 1.0, s, kind, x0, v0, w, lag, ta, tm, tb, fa, hb)
+        return _newtonp(0, 1.0, s, kind, x0, v0, w, lag, ta, ta, tb, ha, hb)
+    tm = _newtonp(1, -1.0, s, kind, x0, v0, w, lag, ta, ta, tb, -da, -db)
+    hm = _fdp(0, 1.0, s, kind, x0, v0, w, lag, ta, tm)[0]
+    if hm >= 0.0:
+        return math.nan
+    return _newtonp(0, 1.0, s, kind, x0, v0, w, lag, ta, ta, tm, ha, hm)
+
+
+@njit(cache=True)
 def _held(kind, w, lag):
     """(M, c, k, u) of the held-input plant equal to a piece."""
     if kind == _CONST:
@@ -182,22 +246,58 @@ def _row(S, stack, t, x, v, ke, be, M, c, k, tr, xr, vr, uh):
         S[A.INCON] = 0.0
         A.row(S, stack, t, x, ke * x + be * v, M, c, k, ke, be, tr, xr, vr, uh)
         S[A.INCON] = 1.0
-    else:
-        A.row(S, stack, t, x, ke * x + be * v, M, c, k, ke, be, tr, xr, vr, uh)
+        return
+    r0, rt0 = S[A.PH_RMAX], S[A.PH_RMAX_T]
+    A.row(S, stack, t, x, ke * x + be * v, M, c, k, ke, be, tr, xr, vr, uh)
+    if S[A.PH_RMAX] != r0:
+        _tie(S, r0, rt0, S[A.PH_RMAX], S[A.PH_RMAX_T])
 
 
 @njit(cache=True)
-def _close(S, stack, R, t, x, v, fc, ke, be, nd_lag, nd_free, T):
+def _tie(S, a, ta, b, tb):
+    """Flag two peaks of F at different times that tie to rounding (``peak_time_s``
+    then hinges on the last bit of each refinement: the scalar path decides)."""
+    if a > -math.inf and ta != tb and abs(b - a) <= TIE * abs(b):
+        S[A.FALLBACK] = max(S[A.FALLBACK], 6.0)
+
+
+@njit(cache=True)
+def _end_phase(S):
+    """Before ``accum`` closes a contact phase: does its best peak tie the run's so far?"""
+    if S[A.PH_ON] == 1.0:
+        best, t = (S[A.PH_RMAX], S[A.PH_RMAX_T]) if S[A.PH_RMAX] > S[A.PH_GMAX] else (S[A.PH_GMAX], S[A.PH_GMAX_T])
+        _tie(S, S[A.PEAK], S[A.PEAK_T], best, t)
+
+
+@njit(cache=True)
+def _table(kind, lag, h, out):
+    """The rows (c0..c5) of ``held_coefficients`` of a piece at the 5 Gauss–Legendre
+    nodes of a step h [s] (``accum.interval``'s table), in the piece's own closed form."""
+    for j in range(5):
+        s = A.GL_NODES[j] * h
+        if kind == _LAGK:                        # x = x0 + τ(1−e) v0 + (s − τ(1−e)) v_r, e = exp(−s/τ)
+            g = -math.expm1(-s / lag)
+            out[j, 0], out[j, 1], out[j, 2], out[j, 3], out[j, 4], out[j, 5] = 1.0, lag * g, s - lag * g, 0.0, 1.0 - g, g
+        else:                                    # x = x0 + s v0 + s²/2 a
+            out[j, 0], out[j, 1], out[j, 2], out[j, 3], out[j, 4], out[j, 5] = 1.0, s, 0.5 * s * s, 0.0, 1.0, s
+
+
+@njit(cache=True)
+def _close(S, stack, R, t, x, v, fc, ke, be, nd_lag, nd_free, T, scratch):
     """A row at t [s] that ends the open interval (started at the row held in R:
     t, x, ẋ, kind, w, F_c, τ): its integrals, extrema and the row's figures."""
     rt, rx, rv, kind, w, rfc, lag = R[0], R[1], R[2], int(R[3]), R[4], R[5], R[6]
     M, c, k, uh = _held(kind, w, lag)
-    nd = nd_lag if kind == _LAGK else nd_free
     if t > rt:                                   # (an interval of zero length adds nothing)
+        dt, hn = t - rt, T
+        nd = nd_lag if kind == _LAGK else nd_free
+        if not abs(dt - T) <= 1e-9 * T:          # a piece shorter than the period
+            _table(kind, lag, dt, scratch)
+            nd, hn = scratch, dt
         e, fb = S[A.ENERGY], S[A.FALLBACK]
-        A.interval(S, M, c, k, ke, be, rt, rx, rv, t, x, v, uh, uh, nd, T)
+        A.interval(S, M, c, k, ke, be, rt, rx, rv, t, x, v, uh, uh, nd, hn)
         S[A.ENERGY], S[A.FALLBACK] = e, fb      # the plant's input is not F_c: ∫|F_c ẋ| is ours
-        _energy(S, M, c, k, ke, be, rx, rv, x, v, uh, rfc, fc, t - rt, nd, T)
+        _energy(S, M, c, k, ke, be, rx, rv, x, v, uh, rfc, fc, dt, nd, hn)
     _row(S, stack, t, x, v, ke, be, M, c, k, rt, rx, rv, uh)
 
 
@@ -212,8 +312,10 @@ def _run(p, out, status):
     T, t_end, x, v, limit, max_events = p[9], p[10], p[11], p[12], p[13], p[14]
     Mc, lag, acc, delay, vmax, aw = p[_MC], p[_LAG], p[_ACC], int(p[_DELAY]), p[_VMAX], p[_AW] != 0.0
     S, stack = A.new_state(p[4])
-    nd_free = _nodes(1.0, 0.0, 0.0, T)
-    nd_lag = _nodes(lag, 1.0, 0.0, T) if lag > 0.0 else nd_free
+    nd_free, nd_lag = np.empty((5, 6)), np.empty((5, 6))     # the node tables of a whole period
+    _table(_CONST, lag, T, nd_free)
+    if lag > 0.0:
+        _table(_LAGK, lag, T, nd_lag)
     s0 = -1.0 if (x == 0.0 and 1.0 * v < 0.0) else (1.0 if x >= 0.0 else -1.0)
     if s0 > 0.0:
         S[A.TFC], S[A.VFC] = 0.0, v
@@ -223,6 +325,7 @@ def _run(p, out, status):
     line = np.full(max(delay, 1), v)             # DelayLine, full of the initial velocity
     head = 0
     dv = acc * T
+    scratch = np.empty((5, 6))
     R = np.zeros(7)                              # the open interval's first row (see _close)
     R[6] = lag
     seg_kind = -1
@@ -257,11 +360,11 @@ def _run(p, out, status):
             t1 = tc + d
             if seg_kind >= 0 and kind != seg_kind:
                 # the dynamics change: the segment ends here and a new one starts at this point
-                _close(S, stack, R, tc, x, v, u, ke, be, nd_lag, nd_free, T)
+                _close(S, stack, R, tc, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
                 S[A.SEG] += 1.0                  # the same contact phase goes on
                 _row(S, stack, tc, x, v, ke, be, 1.0, 0.0, 0.0, tc, x, v, 0.0)
             elif seg_kind >= 0:
-                _close(S, stack, R, tc, x, v, u, ke, be, nd_lag, nd_free, T)
+                _close(S, stack, R, tc, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
             else:
                 _row(S, stack, tc, x, v, ke, be, 1.0, 0.0, 0.0, tc, x, v, 0.0)
             seg_kind = kind
@@ -272,8 +375,7 @@ def _run(p, out, status):
                 if t1 <= tc or candidate(s0, x, v, a0, x1, v1, a1, t1 - tc) == 0:
                     x, v, tc = x1, v1, t1
                     break
-                M, c, k, uh = _held(kind, w, lag)
-                te = locate(s0, M, c, k, x, v, a0, x1, v1, a1, uh, tc, t1)
+                te = _locatep(s0, kind, x, v, a0, x1, v1, a1, w, lag, tc, t1)
                 if math.isnan(te):
                     x, v, tc = x1, v1, t1
                     break
@@ -287,15 +389,16 @@ def _run(p, out, status):
                     stuck = stuck + 1 if te <= tc else 0
                     if stuck > _CHATTER:
                         fail = FAIL_CHATTER
-                _close(S, stack, R, te, xe, ve, u, ke, be, nd_lag, nd_free, T)
+                _close(S, stack, R, te, xe, ve, u, ke, be, nd_lag, nd_free, T, scratch)
                 A.event(S, s0 > 0.0, te, ve)
                 if fail != FAIL_NONE:
                     t_fail = te
                     break
                 ke, be = (ke_e, be_e) if s0 > 0.0 else (0.0, 0.0)
+                _end_phase(S)
                 A.begin_segment(S, stack, s0 > 0.0, te)
                 x, v, tc = xe, ve, te
-                _row(S, stack, tc, x, v, ke, be, M, c, k, tc, x, v, uh)
+                _row(S, stack, tc, x, v, ke, be, 1.0, 0.0, 0.0, tc, x, v, 0.0)
                 _open(R, tc, x, v, kind, w, u)
                 if t1 <= tc:
                     break
@@ -304,11 +407,12 @@ def _run(p, out, status):
         if fail != FAIL_NONE:
             break
         if not abs(x) <= limit:                  # NaN and inf fail too
-            _close(S, stack, R, t_next, x, v, u, ke, be, nd_lag, nd_free, T)
+            _close(S, stack, R, t_next, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
             fail, t_fail = FAIL_DIVERGED, t_next
             break
     if fail == FAIL_NONE:
-        _close(S, stack, R, t_end, x, v, u, ke, be, nd_lag, nd_free, T)
+        _close(S, stack, R, t_end, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
+    _end_phase(S)
     A.finish(S, stack, out)
     status[0] = 1.0 if fail == FAIL_NONE else 0.0
     status[1] = fail

@@ -217,22 +217,17 @@ def speed_plant(scenario, contact):
                 if t1 <= tc or not may_cross(x, v, _accel(kind, v, w, lag), x1, v1, a1, t1 - tc):
                     x, v, tc = x1, v1, t1
                     break
-                prop = closed_form(kind, lag)
-                z0 = np.array([x, v, w])
-
-                def evaluate(tt, A=A, z0=z0, ta=tc, prop=prop):
-                    zz = prop(z0, tt - ta)[0]
-                    return zz[0], zz[1], float(A[1] @ zz)
-                z1 = prop(z0, t1 - tc)[0]
-                hit = sw.locate_interval(tc, t1, x, v, float(A[1] @ z0), float(z1[0]), float(z1[1]),
-                                         float(A[1] @ z1), evaluate)
+                # the piece's closed form on floats (as above: the compiled loop repeats it bit for bit)
+                def evaluate(tt, kind=kind, x0=x, v0=v, w=w, ta=tc):
+                    return advance(kind, x0, v0, w, tt - ta, lag)
+                hit = sw.locate_interval(tc, t1, x, v, _accel(kind, v, w, lag), x1, v1, a1, evaluate)
                 if hit is None:
-                    x, v, tc = float(z1[0]), float(z1[1]), t1
+                    x, v, tc = x1, v1, t1
                     break
                 te, gi = hit
-                ze = prop(z0, te - tc)[0]
+                ze = advance(kind, x, v, w, te - tc, lag)
                 old = list(signs)
-                xe, ve, fail = sw.cross(gi, te, float(ze[0]), float(ze[1]), tc)
+                xe, ve, fail = sw.cross(gi, te, ze[0], ze[1], tc)
                 add((te, xe, ve, w, mode, bv, u))
                 close(old)
                 new_segment()
