@@ -1,11 +1,11 @@
 """The compiled speed-mode loop against the scalar simulator + contact_metrics, scenario by scenario.
 
 A seeded random set built from the ``ur10-*`` scenarios (section 5.2, speed mode at
-100/125 Hz and faster), with the known environment and ideal sensors: k_e from a
-balloon's to a stiff plate's, b_e down to 0 (bouncing), random gains and λ, the robot's
-lag, command delay, acceleration limit and speed saturation on and off, anti-windup on
-and off, the approach speed, and runs that start in contact or stop at a small
-``sim.max_events``. ``make test`` checks the first ``BATCH_N`` (default 60);
+100/125 Hz and faster), with ideal sensors: k_e from a balloon's to a stiff plate's, b_e
+down to 0 (bouncing), random gains and λ, the robot's lag, command delay, acceleration
+limit and speed saturation on and off, anti-windup on and off, the approach speed, runs
+that start in contact or stop at a small ``sim.max_events``, and 40 % that learn k_e with
+the LS learner (section 4). ``make test`` checks the first ``BATCH_N`` (default 60);
 ``BATCH_N=1000`` runs all 1,000.
 """
 
@@ -32,7 +32,8 @@ _IDEAL = {"estimator.method": "none", "sensor.force_period": 0.0, "sensor.force_
 
 
 def random_scenarios(n: int, seed: int = 16):
-    """n seeded speed-mode scenarios of the kernel's shape (known environment, ideal sensors)."""
+    """n seeded speed-mode scenarios of the kernel's shape (ideal sensors; the known
+    environment or the LS learner)."""
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(n):
@@ -61,10 +62,14 @@ def random_scenarios(n: int, seed: int = 16):
         o.update({"trajectory.velocity": vel, "initial.velocity": vel, "sim.duration": float(rng.uniform(1.0, 3.0))})
         r = rng.random()
         if r < 0.1:                                   # starts in contact, at rest or moving
-            o.update({"initial.position": float(rng.uniform(0, 2e-3)), "initial.velocity": float(rng.uniform(-0.05, 0.05)),
+            o.update({"initial.position": float(rng.uniform(0, 2e-3)),
+                      "initial.velocity": float(rng.uniform(-0.05, 0.05)),
                       "trajectory.start": 0.0, "trajectory.velocity": 0.0})
         elif r < 0.2:
             o["sim.max_events"] = int(rng.integers(3, 40))
+        if rng.random() < 0.4:                        # the LS learner of section 4 (else the known k_e)
+            o["estimator.method"] = "ls"
+            o["estimator.k0"] = float(rng.choice([50.0, np.exp(rng.uniform(np.log(10), np.log(1e5)))]))
         out.append(sd.load_scenario(str(rng.choice(BASES)), o))
     return out
 
@@ -90,7 +95,7 @@ def compared():
 
 def test_the_set_has_every_kind_of_run(compared):
     kinds = {"unstable": 0, "diverged": 0, "bouncing": 0, "max events": 0, "lag": 0, "accel limit": 0,
-             "delay": 0, "settled": 0}
+             "delay": 0, "settled": 0, "learner": 0}
     for scn, *_, ref, success, message in compared:
         kinds["unstable"] += not sd.stability(scn)["stable"]
         kinds["diverged"] += message.startswith("diverged")
@@ -100,6 +105,7 @@ def test_the_set_has_every_kind_of_run(compared):
         kinds["accel limit"] += math.isfinite(scn.actuator.accel_limit)
         kinds["delay"] += scn.actuator.delay > 0
         kinds["settled"] += ref["settling_time_s"] is not None
+        kinds["learner"] += scn.estimator.method == "ls"
     assert all(kinds.values()), kinds
 
 
@@ -126,7 +132,8 @@ def test_few_runs_are_left_to_the_scalar_path(compared):
 
 def test_run_routes_speed_mode_and_falls_back_with_a_reason():
     ok = sd.load_scenario("ur10-balloon-bf50-real", dict(_IDEAL, **{"sim.duration": 1.5}))
-    learner = sd.load_scenario("ur10-balloon-semiactive", {"sim.duration": 0.5})
+    learner = sd.load_scenario("ur10-balloon-bf50-real", dict(_IDEAL, **{"sim.duration": 0.5,
+                                                                          "estimator.method": "rls"}))
     follower = sd.load_scenario("ur10-balloon-bf50", dict(_IDEAL, **{"sim.duration": 0.5}))
     assert batch.unsupported(ok) is None
     assert "learner" in batch.unsupported(learner) and "speed mode" in batch.unsupported(learner)

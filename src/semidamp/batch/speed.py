@@ -5,7 +5,7 @@ Operation for operation the scalar loop of section 5.2: at each sample the hybri
 force law (eqs. 3/9, :func:`~semidamp.batch.sampled._law`), the speed-mode admittance
 of :class:`~semidamp.control.speed.SpeedMode` (with its saturation and, if set, its
 anti-windup), the robot's command delay (whole periods), and the robot's velocity
-response over the period in closed-form pieces (:func:`_pieces`, :func:`_advance`: an
+response over the period in closed-form pieces (:func:`pieces`, :func:`advance`: an
 acceleration-limited ramp, then the first-order lag or a constant velocity), with
 contact and release located inside each piece by the rule of the scalar loop. Each
 piece is, for the event location and the metrics, the held-input plant
@@ -15,8 +15,13 @@ M ẍ + c ẋ + k x = u of :mod:`~semidamp.batch.held` with (M, c, k, u) = (1, 0
 are the force loop's own. Only ∫|F_c ẋ| dt is accumulated here, since the held command
 F_c is not that input.
 
-Not here (they run on the scalar path, see :func:`unsupported`): a learner, a sensor
-model, the unilateral surface, controllers other than the paper's with the surface
+With ``estimator.method = "ls"`` the learner of section 4 runs in the loop as
+:class:`~semidamp.control.learning.Learning` runs it (its clock from the first sample in
+contact, the k_min floor, x_fd = F_d/k̂ for the law from that sample on), with the
+closed-form least squares of :class:`~semidamp.estimation.rls.LSEstimator`.
+
+Not here (they run on the scalar path, see :func:`unsupported`): the other learners, a
+sensor model, the unilateral surface, controllers other than the paper's with the surface
 known, and the ideal follower (lag 0 without an acceleration limit: its velocity jumps
 at every sample).
 """
@@ -29,18 +34,20 @@ import numpy as np
 from numba import njit
 
 from . import accum as A
-from .held import held_coefficients, held_eval
-from .locate import EPS, T_TOL, candidate, root_of
+from .held import held_eval
+from ..estimation.base import HUGE, TINY
+from .locate import candidate, root_of
+from .speed_pieces import CONST, LAG, accel, advance, held_form, locate_piece, node_table, pieces
 from .sampled import FAIL_CHATTER, FAIL_DIVERGED, FAIL_EVENTS, FAIL_NONE, P_SIZE, ST_SIZE, _law
 
 __all__ = ["unsupported", "parameters", "run_speed", "run_speed_batch", "PS_SIZE"]
 
 #: Parameter slots: the force loop's (:data:`~semidamp.batch.sampled.P_SIZE`), then
 #: M_c (admittance mass), τ (lag), a (acceleration limit), d (delay, periods),
-#: v_max, anti-windup (0/1).
-PS_SIZE = P_SIZE + 6
-_MC, _LAG, _ACC, _DELAY, _VMAX, _AW = range(P_SIZE, P_SIZE + 6)
-_CONST, _RAMP, _LAGK = 0, 1, 2          # kinds of piece: ẋ = v; v̇ = ±a; τ v̇ = v_r − v
+#: v_max, anti-windup (0/1), and the learner: ls (0/1), its period, k_min, k₀, b₀,
+#: p0_k, p0_b.
+PS_SIZE = P_SIZE + 13
+_MC, _LAG, _ACC, _DELAY, _VMAX, _AW, _EST, _EP, _KMIN, _K0, _B0, _P0K, _P0B = range(P_SIZE, P_SIZE + 13)
 _CHATTER = 3                             # sim.engine.CHATTER
 #: Peaks closer than this (relative) tie: see :func:`_tie`.
 TIE = 1e-12
@@ -64,7 +71,7 @@ def unsupported(scenario) -> str | None:
         return f"actuator.mode = {a.mode}: not the speed-mode loop"
     if not c.period > 0:
         return "speed mode needs a sampled loop (controller.period > 0)"
-    if scenario.estimator.method != "none":
+    if scenario.estimator.method not in ("none", "ls"):
         return (f"speed mode with a learner (estimator.method = {scenario.estimator.method}): "
                 "not in the batched kernel yet")
     if not scenario.sensor.ideal:
@@ -87,144 +94,55 @@ def parameters(scenario) -> np.ndarray:
     """
     from ..control import make_controller, make_speed_mode
     from . import parameters as force_parameters
-    a = scenario.actuator
+    a, e = scenario.actuator, scenario.estimator
     speed = make_speed_mode(scenario, make_controller(scenario))
     p = np.zeros(PS_SIZE)
     p[:P_SIZE] = force_parameters(scenario)
-    p[P_SIZE:] = (speed.mass, a.lag, a.accel_limit, a.delay, speed.max_speed, 1.0 if speed.anti_windup else 0.0)
+    p[P_SIZE:] = (speed.mass, a.lag, a.accel_limit, a.delay, speed.max_speed, 1.0 if speed.anti_windup else 0.0,
+                  1.0 if e.method == "ls" else 0.0, e.period, e.k_min, e.k0, e.b0, e.p0_k, e.p0_b)
     return p
 
 
 @njit(cache=True)
-def _advance(kind, x, v, w, dt, lag):
-    """(x, ẋ, ẍ) after dt [s] of one piece: ``sim.velocity.advance`` on floats."""
-    if kind == _CONST:
-        return x + v * dt, v, 0.0
-    if kind == _RAMP:
-        return x + v * dt + 0.5 * w * dt * dt, v + w * dt, w
-    e = math.exp(-dt / lag)
-    gap = v - w
-    v1 = w + gap * e
-    return x + w * dt + gap * lag * (1.0 - e), v1, (w - v1) / lag
+def _ls(L, x, v, F, k):
+    """One sample (x [m], ẋ [m/s], F [N]) of ``estimation.rls.LSEstimator.update`` on the
+    sums and prior in L (Σx², Σxẋ, Σẋ², ΣFx, ΣFẋ, then P₀⁻¹ and P₀⁻¹ z₀); returns k̂
+    [N/m] (the previous ``k`` where the sample is rejected or the solve fails)."""
+    if not (abs(x) < HUGE and abs(v) < HUGE and abs(F) < HUGE and x * x + v * v > TINY):   # valid_sample
+        return k
+    sxx, sxv, svv, sfx, sfv = L[0] + x * x, L[1] + x * v, L[2] + v * v, L[3] + F * x, L[4] + F * v
+    if not (math.isfinite(sxx) and math.isfinite(sxv) and math.isfinite(svv) and math.isfinite(sfx)
+            and math.isfinite(sfv)):
+        return k
+    a11, a12, a22 = sxx + L[5], sxv, svv + L[6]
+    c1, c2 = sfx + L[7], sfv + L[8]
+    det = a11 * a22 - a12 * a12
+    if not det > 0.0 or not math.isfinite(det):
+        return k
+    kn, bn = (a22 * c1 - a12 * c2) / det, (a11 * c2 - a12 * c1) / det
+    if not (math.isfinite(kn) and math.isfinite(bn)):
+        return k
+    L[0], L[1], L[2], L[3], L[4] = sxx, sxv, svv, sfx, sfv
+    return kn
 
 
 @njit(cache=True)
-def _accel(kind, v, w, lag):
-    return 0.0 if kind == _CONST else (w if kind == _RAMP else (w - v) / lag)
-
-
-@njit(cache=True)
-def _pieces(v, v_ref, lag, acc, dt):
-    """``sim.velocity.velocity_pieces``: (n, kind₀, w₀, d₀, kind₁, w₁, d₁)."""
-    n, k0, w0, d0 = 0, 0, 0.0, 0.0
-    gap = v_ref - v
-    if math.isfinite(acc):
-        t_sat = (abs(gap) - acc * lag) / acc if lag > 0 else abs(gap) / acc
-        if t_sat > 0:
-            d = min(t_sat, dt)
-            n, k0, w0, d0 = 1, _RAMP, math.copysign(acc, gap), d
-            dt -= d
-    if dt > 0:
-        k1, w1 = (_LAGK, v_ref) if lag > 0 else (_CONST, 0.0)
-        if n == 0:
-            return 1, k1, w1, dt, 0, 0.0, 0.0
-        return 2, k0, w0, d0, k1, w1, dt
-    return n, k0, w0, d0, 0, 0.0, 0.0
-
-
-@njit(cache=True)
-def _fdp(which, sign, s, kind, x0, v0, w, lag, ta, t):
-    """(f, f') at t [s] on a piece that starts at (ta, x0, v0): which 0 is the guard
-    (s·x, s·ẋ), 1 its slope (sign·s·ẋ, sign·s·ẍ) (``events._refine``'s ``hboth``, ``fd``)."""
-    x, v, a = _advance(kind, x0, v0, w, t - ta, lag)
-    if which == 0:
-        return s * x, s * v
-    return sign * s * 1.0 * v, sign * s * 1.0 * a
-
-
-@njit(cache=True)
-def _newtonp(which, sign, s, kind, x0, v0, w, lag, ta, a, b, fa, fb):
-    """``events._newton`` on :func:`_fdp`: the root in [a, b], f(a) >= 0 > f(b)."""
-    if fb == 0.0:
-        return b
-    if fa <= 0.0:
-        return a
-    t = b - fb * (b - a) / (fb - fa)
-    for _ in range(100):
-        f, df = _fdp(which, sign, s, kind, x0, v0, w, lag, ta, t)
-        if f == 0.0:
-            return t
-        if f > 0.0:
-            a = t
-        else:
-            b = t
-        step = f / df if df != 0.0 else math.inf
-        tol = T_TOL + 2 * EPS * abs(t)
-        if abs(step) <= tol:
-            return min(max(t - step, a), b)
-        t_new = t - step
-        if not (a < t_new < b):
-            t_new = 0.5 * (a + b)
-            if b - a <= tol:
-                return t_new
-        t = t_new
-    return t
-
-
-@njit(cache=True)
-def _locatep(s, kind, x0, v0, a0, x1, v1, a1, w, lag, ta, tb):
-    """The crossing time [s] of x = 0 out of side s in the piece [ta, tb], or NaN: the
-    rule of ``events.first_crossing_between`` on the piece's closed form, as the scalar
-    loop evaluates it (:func:`_advance`), so the event times are its own to the bit."""
-    kc = candidate(s, x0, v0, a0, x1, v1, a1, tb - ta)
-    if kc == 0:
-        return math.nan
-    ha, hb = s * x0, s * x1
-    da, db = s * v0, s * v1
-    if kc == 1:
-        if ha <= 0.0 and da > 0.0:
-            tm = _newtonp(1, 1.0, s, kind, x0, v0, w, lag, ta, ta, tb, da, db) if db < 0.0 else ta
-            fa = ha if tm == ta else _fdp(0, 1.0, s, kind, x0, v0, w, lag, ta, tm)[0]
-            return _newtonp(0, 1.0, s, kind, x0, v0, w, lag, ta, tm, tb, fa, hb)
-        return _newtonp(0, 1.0, s, kind, x0, v0, w, lag, ta, ta, tb, ha, hb)
-    tm = _newtonp(1, -1.0, s, kind, x0, v0, w, lag, ta, ta, tb, -da, -db)
-    hm = _fdp(0, 1.0, s, kind, x0, v0, w, lag, ta, tm)[0]
-    if hm >= 0.0:
-        return math.nan
-    return _newtonp(0, 1.0, s, kind, x0, v0, w, lag, ta, ta, tm, ha, hm)
-
-
-@njit(cache=True)
-def _held(kind, w, lag):
-    """(M, c, k, u) of the held-input plant equal to a piece."""
-    if kind == _CONST:
-        return 1.0, 0.0, 0.0, 0.0
-    if kind == _RAMP:
-        return 1.0, 0.0, 0.0, w
-    return lag, 1.0, 0.0, w
-
-
-@njit(cache=True)
-def _energy(S, M, c, k, ke, be, x0, v0, x1, v1, uh, fc, fc_right, dt, nodes, hn):
-    """∫|F_c ẋ| dt [J] over one interval with F_c = ``fc`` [N] held while the robot moves
-    as the held-input plant (M, c, k, uh); ``fc_right`` is the command logged at the end
-    row. The split rule of ``accum.interval`` (and of the dense refiner), with F_c apart
-    from the plant's input."""
+def _energy(S, M, c, k, ke, be, x0, v0, x1, v1, uh, fc, fc_right, dt, nodes):
+    """∫|F_c ẋ| dt [J] over one interval of length dt [s] with F_c = ``fc`` [N] held while
+    the robot moves as the held-input plant (M, c, k, uh) (``nodes``: its table for dt);
+    ``fc_right`` is the command logged at the end row. The split rule of
+    ``accum.interval`` (and of the dense refiner), with F_c apart from the plant's input."""
     if fc == 0.0:
         return
-    table = nodes.shape[0] == 5 and abs(dt - hn) <= 1e-9 * hn
-    gl, lo, hi, turn = 0.0, min(fc * v0, fc_right * v1), max(fc * v0, fc_right * v1), False
+    p0, p1 = fc * v0, fc_right * v1
+    pos, neg = p0 > 0.0 or p1 > 0.0, p0 < 0.0 or p1 < 0.0
+    gl, turn = 0.0, False
     for j in range(5):
-        if table:
-            vj = nodes[j, 3] * x0 + nodes[j, 4] * v0 + nodes[j, 5] * uh
-        else:
-            q0, q1, q2, q3, q4, q5 = held_coefficients(M, c, k, A.GL_NODES[j] * dt)
-            vj = q3 * x0 + q4 * v0 + q5 * uh
+        vj = nodes[j, 3] * x0 + nodes[j, 4] * v0 + nodes[j, 5] * uh
         pj = fc * vj
         gl += A.GL_WEIGHTS[j] * abs(pj)
-        lo, hi = min(lo, pj), max(hi, pj)
-        turn = turn or vj * v0 < 0.0
-    if hi > 0.0 and lo < 0.0:                    # cut at the turning point of x, if any
+        pos, neg, turn = pos or pj > 0.0, neg or pj < 0.0, turn or vj * v0 < 0.0
+    if pos and neg:                              # cut at the turning point of x, if any
         if v0 * v1 < 0.0:
             ts = root_of(0, M, c, k, ke, be, x0, v0, uh, 0.0, 0.0, dt)
             xs = held_eval(M, c, k, x0, v0, uh, ts)[0]
@@ -270,34 +188,21 @@ def _end_phase(S):
 
 
 @njit(cache=True)
-def _table(kind, lag, h, out):
-    """The rows (c0..c5) of ``held_coefficients`` of a piece at the 5 Gauss–Legendre
-    nodes of a step h [s] (``accum.interval``'s table), in the piece's own closed form."""
-    for j in range(5):
-        s = A.GL_NODES[j] * h
-        if kind == _LAGK:                        # x = x0 + τ(1−e) v0 + (s − τ(1−e)) v_r, e = exp(−s/τ)
-            g = -math.expm1(-s / lag)
-            out[j, 0], out[j, 1], out[j, 2], out[j, 3], out[j, 4], out[j, 5] = 1.0, lag * g, s - lag * g, 0.0, 1.0 - g, g
-        else:                                    # x = x0 + s v0 + s²/2 a
-            out[j, 0], out[j, 1], out[j, 2], out[j, 3], out[j, 4], out[j, 5] = 1.0, s, 0.5 * s * s, 0.0, 1.0, s
-
-
-@njit(cache=True)
 def _close(S, stack, R, t, x, v, fc, ke, be, nd_lag, nd_free, T, scratch):
     """A row at t [s] that ends the open interval (started at the row held in R:
     t, x, ẋ, kind, w, F_c, τ): its integrals, extrema and the row's figures."""
     rt, rx, rv, kind, w, rfc, lag = R[0], R[1], R[2], int(R[3]), R[4], R[5], R[6]
-    M, c, k, uh = _held(kind, w, lag)
+    M, c, k, uh = held_form(kind, w, lag)
     if t > rt:                                   # (an interval of zero length adds nothing)
         dt, hn = t - rt, T
-        nd = nd_lag if kind == _LAGK else nd_free
+        nd = nd_lag if kind == LAG else nd_free
         if not abs(dt - T) <= 1e-9 * T:          # a piece shorter than the period
-            _table(kind, lag, dt, scratch)
+            node_table(kind, lag, dt, scratch)
             nd, hn = scratch, dt
         e, fb = S[A.ENERGY], S[A.FALLBACK]
         A.interval(S, M, c, k, ke, be, rt, rx, rv, t, x, v, uh, uh, nd, hn)
         S[A.ENERGY], S[A.FALLBACK] = e, fb      # the plant's input is not F_c: ∫|F_c ẋ| is ours
-        _energy(S, M, c, k, ke, be, rx, rv, x, v, uh, rfc, fc, dt, nd, hn)
+        _energy(S, M, c, k, ke, be, rx, rv, x, v, uh, rfc, fc, dt, nd)
     _row(S, stack, t, x, v, ke, be, M, c, k, rt, rx, rv, uh)
 
 
@@ -313,15 +218,23 @@ def _run(p, out, status):
     Mc, lag, acc, delay, vmax, aw = p[_MC], p[_LAG], p[_ACC], int(p[_DELAY]), p[_VMAX], p[_AW] != 0.0
     S, stack = A.new_state(p[4])
     nd_free, nd_lag = np.empty((5, 6)), np.empty((5, 6))     # the node tables of a whole period
-    _table(_CONST, lag, T, nd_free)
+    node_table(CONST, lag, T, nd_free)
     if lag > 0.0:
-        _table(_LAGK, lag, T, nd_lag)
+        node_table(LAG, lag, T, nd_lag)
     s0 = -1.0 if (x == 0.0 and 1.0 * v < 0.0) else (1.0 if x >= 0.0 else -1.0)
     if s0 > 0.0:
         S[A.TFC], S[A.VFC] = 0.0, v
     A.begin_segment(S, stack, s0 > 0.0, 0.0)
     ke, be = (ke_e, be_e) if s0 > 0.0 else (0.0, 0.0)
     v_cmd = v                                    # SpeedMode.reset(initial velocity)
+    learns, ep, k_min = p[_EST] != 0.0, p[_EP], p[_KMIN]
+    pl = p.copy()                                # the law's row: x_fd = F_d / pl[2]
+    L = np.zeros(9)                              # the LS sums, then its prior
+    k_hat, t_first, t_due = p[_K0], math.inf, math.inf
+    if learns:
+        pl[2] = max(p[_K0], k_min)               # make_loop: z₀ (floored) until learned
+        w1, w2 = 1.0 / p[_P0K], 1.0 / p[_P0B]
+        L[5], L[6], L[7], L[8] = w1, w2, w1 * p[_K0], w2 * p[_B0]
     line = np.full(max(delay, 1), v)             # DelayLine, full of the initial velocity
     head = 0
     dv = acc * T
@@ -338,7 +251,14 @@ def _run(p, out, status):
         if t_next > t_end:
             t_next = t_end
         F = ke * x + be * v
-        u = _law(p, t, x, v, F)
+        if learns and x >= 0.0:                  # Learning.observe: the controller sees contact
+            if t_first == math.inf:
+                t_first = t_due = t
+            if t >= t_due - 1e-12 * max(1.0, abs(t)):
+                k_hat = _ls(L, x, v, F, k_hat)
+                pl[2] = k_hat if k_hat > k_min and k_hat < math.inf else k_min    # x_fd = F_d/k (eq. 5)
+                t_due = t_first + (math.floor((t - t_first) / ep + 1e-9) + 1) * ep
+        u = _law(pl, t, x, v, F)
         vr = v_cmd + T * (u - F) / Mc           # section 5.2: v_cmd,k = v_cmd,k−1 + T (F_c − F)/M
         if aw:                                   # anti-windup: the acceleration the robot applies
             if vr > v_cmd + dv:
@@ -353,7 +273,7 @@ def _run(p, out, status):
         if delay:                                # the reference sent d periods ago
             line[head], vr = vr, line[head]
             head = head + 1 if head + 1 < delay else 0
-        npc, ka, wa, da, kb, wb, db = _pieces(v, vr, lag, acc, t_next - t)
+        npc, ka, wa, da, kb, wb, db = pieces(v, vr, lag, acc, t_next - t)
         tc = t
         for ip in range(npc):
             kind, w, d = (ka, wa, da) if ip == 0 else (kb, wb, db)
@@ -370,16 +290,16 @@ def _run(p, out, status):
             seg_kind = kind
             _open(R, tc, x, v, kind, w, u)
             while True:
-                x1, v1, a1 = _advance(kind, x, v, w, t1 - tc, lag)
-                a0 = _accel(kind, v, w, lag)
+                x1, v1, a1 = advance(kind, x, v, w, t1 - tc, lag)
+                a0 = accel(kind, v, w, lag)
                 if t1 <= tc or candidate(s0, x, v, a0, x1, v1, a1, t1 - tc) == 0:
                     x, v, tc = x1, v1, t1
                     break
-                te = _locatep(s0, kind, x, v, a0, x1, v1, a1, w, lag, tc, t1)
+                te = locate_piece(s0, kind, x, v, a0, x1, v1, a1, w, lag, tc, t1)
                 if math.isnan(te):
                     x, v, tc = x1, v1, t1
                     break
-                ve = _advance(kind, x, v, w, te - tc, lag)[1]
+                ve = advance(kind, x, v, w, te - tc, lag)[1]
                 xe = 0.0                         # snapped onto the surface
                 s0 = -s0
                 events += 1

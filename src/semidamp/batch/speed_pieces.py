@@ -1,0 +1,151 @@
+"""The robot's velocity response in the speed-mode loop, compiled: the closed-form pieces of
+:mod:`semidamp.sim.velocity` on floats, and contact/release located on them.
+
+Over one period the robot's velocity follows the held reference v_r through an
+acceleration-limited ramp (v̇ = ±a) and then the first-order lag (τ v̇ = v_r − v) or, with
+τ = 0, a constant velocity (:func:`pieces`, ``velocity_pieces``); each piece is propagated
+by :func:`advance` (``sim.velocity.advance``, the same operations), and a crossing of
+x = 0 is located on that same closed form by the rule of ``sim.events`` (:func:`locate_piece`),
+so the event times are the scalar loop's to the bit. For the metrics a piece is also the
+held-input plant M ẍ + c ẋ + k x = u of :mod:`~semidamp.batch.held` (:func:`held_form`)
+with its node table (:func:`node_table`).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from . import accum as A
+from .locate import EPS, T_TOL, candidate
+
+__all__ = ["CONST", "RAMP", "LAG", "advance", "accel", "pieces", "held_form", "node_table", "locate_piece"]
+
+CONST, RAMP, LAG = 0, 1, 2          # kinds of piece: ẋ = v; v̇ = ±a; τ v̇ = v_r − v
+
+
+@njit(cache=True)
+def advance(kind, x, v, w, dt, lag):
+    """(x, ẋ, ẍ) after dt [s] of one piece: ``sim.velocity.advance`` on floats."""
+    if kind == CONST:
+        return x + v * dt, v, 0.0
+    if kind == RAMP:
+        return x + v * dt + 0.5 * w * dt * dt, v + w * dt, w
+    e = math.exp(-dt / lag)
+    gap = v - w
+    v1 = w + gap * e
+    return x + w * dt + gap * lag * (1.0 - e), v1, (w - v1) / lag
+
+
+@njit(cache=True)
+def accel(kind, v, w, lag):
+    """ẍ [m/s²] of a piece at velocity v [m/s] (``sim.velocity._accel``)."""
+    return 0.0 if kind == CONST else (w if kind == RAMP else (w - v) / lag)
+
+
+@njit(cache=True)
+def pieces(v, v_ref, lag, acc, dt):
+    """``sim.velocity.velocity_pieces``: (n, kind₀, w₀, d₀, kind₁, w₁, d₁)."""
+    n, k0, w0, d0 = 0, 0, 0.0, 0.0
+    gap = v_ref - v
+    if math.isfinite(acc):
+        t_sat = (abs(gap) - acc * lag) / acc if lag > 0 else abs(gap) / acc
+        if t_sat > 0:
+            d = min(t_sat, dt)
+            n, k0, w0, d0 = 1, RAMP, math.copysign(acc, gap), d
+            dt -= d
+    if dt > 0:
+        k1, w1 = (LAG, v_ref) if lag > 0 else (CONST, 0.0)
+        if n == 0:
+            return 1, k1, w1, dt, 0, 0.0, 0.0
+        return 2, k0, w0, d0, k1, w1, dt
+    return n, k0, w0, d0, 0, 0.0, 0.0
+
+
+@njit(cache=True)
+def _fdp(which, sign, s, kind, x0, v0, w, lag, ta, t):
+    """(f, f') at t [s] on a piece that starts at (ta, x0, v0): which 0 is the guard
+    (s·x, s·ẋ), 1 its slope (sign·s·ẋ, sign·s·ẍ) (``events._refine``'s ``hboth``, ``fd``)."""
+    x, v, a = advance(kind, x0, v0, w, t - ta, lag)
+    if which == 0:
+        return s * x, s * v
+    return sign * s * 1.0 * v, sign * s * 1.0 * a
+
+
+@njit(cache=True)
+def _newtonp(which, sign, s, kind, x0, v0, w, lag, ta, a, b, fa, fb):
+    """``events._newton`` on :func:`_fdp`: the root in [a, b], f(a) >= 0 > f(b)."""
+    if fb == 0.0:
+        return b
+    if fa <= 0.0:
+        return a
+    t = b - fb * (b - a) / (fb - fa)
+    for _ in range(100):
+        f, df = _fdp(which, sign, s, kind, x0, v0, w, lag, ta, t)
+        if f == 0.0:
+            return t
+        if f > 0.0:
+            a = t
+        else:
+            b = t
+        step = f / df if df != 0.0 else math.inf
+        tol = T_TOL + 2 * EPS * abs(t)
+        if abs(step) <= tol:
+            return min(max(t - step, a), b)
+        t_new = t - step
+        if not (a < t_new < b):
+            t_new = 0.5 * (a + b)
+            if b - a <= tol:
+                return t_new
+        t = t_new
+    return t
+
+
+@njit(cache=True)
+def locate_piece(s, kind, x0, v0, a0, x1, v1, a1, w, lag, ta, tb):
+    """The crossing time [s] of x = 0 out of side s in the piece [ta, tb], or NaN: the
+    rule of ``events.first_crossing_between`` on the piece's closed form, as the scalar
+    loop evaluates it (:func:`advance`), so the event times are its own to the bit."""
+    kc = candidate(s, x0, v0, a0, x1, v1, a1, tb - ta)
+    if kc == 0:
+        return math.nan
+    ha, hb = s * x0, s * x1
+    da, db = s * v0, s * v1
+    if kc == 1:
+        if ha <= 0.0 and da > 0.0:
+            tm = _newtonp(1, 1.0, s, kind, x0, v0, w, lag, ta, ta, tb, da, db) if db < 0.0 else ta
+            fa = ha if tm == ta else _fdp(0, 1.0, s, kind, x0, v0, w, lag, ta, tm)[0]
+            return _newtonp(0, 1.0, s, kind, x0, v0, w, lag, ta, tm, tb, fa, hb)
+        return _newtonp(0, 1.0, s, kind, x0, v0, w, lag, ta, ta, tb, ha, hb)
+    tm = _newtonp(1, -1.0, s, kind, x0, v0, w, lag, ta, ta, tb, -da, -db)
+    hm = _fdp(0, 1.0, s, kind, x0, v0, w, lag, ta, tm)[0]
+    if hm >= 0.0:
+        return math.nan
+    return _newtonp(0, 1.0, s, kind, x0, v0, w, lag, ta, ta, tm, ha, hm)
+
+
+@njit(cache=True)
+def held_form(kind, w, lag):
+    """(M [kg], c [N·s/m], k [N/m], u [N]) of the held-input plant M ẍ + c ẋ + k x = u
+    equal to a piece with w = v_r [m/s] or ±a [m/s²] and lag τ [s]."""
+    if kind == CONST:
+        return 1.0, 0.0, 0.0, 0.0
+    if kind == RAMP:
+        return 1.0, 0.0, 0.0, w
+    return lag, 1.0, 0.0, w
+
+
+@njit(cache=True)
+def node_table(kind, lag, h, out):
+    """The rows (c0..c5) of ``held_coefficients`` of a piece at the 5 Gauss–Legendre
+    nodes of a step h [s] (``accum.interval``'s table), in the piece's own closed form."""
+    for j in range(5):
+        s = A.GL_NODES[j] * h
+        if kind == LAG:                  # x = x0 + τ(1−e) v0 + (s − τ(1−e)) v_r, ẋ = e v0 + (1−e) v_r
+            g = -math.expm1(-s / lag)    # 1 − e, e = exp(−s/τ)
+            out[j, 0], out[j, 1], out[j, 2] = 1.0, lag * g, s - lag * g
+            out[j, 3], out[j, 4], out[j, 5] = 0.0, 1.0 - g, g
+        else:                            # x = x0 + s v0 + s²/2 a, ẋ = v0 + s a
+            out[j, 0], out[j, 1], out[j, 2] = 1.0, s, 0.5 * s * s
+            out[j, 3], out[j, 4], out[j, 5] = 0.0, 1.0, s
