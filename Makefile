@@ -29,10 +29,11 @@ bench: $(STAMP)
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_runner
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_twin
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_sweep
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_batch_speed
 
-# the batched kernel against the scalar path on all 1,000 seeded scenarios
+# the batched kernels against the scalar path on all 1,000 seeded scenarios of each
 batch-check: $(STAMP)
-	BATCH_N=1000 MPLBACKEND=Agg $(BIN)/python -m pytest -q tests/test_batch.py
+	BATCH_N=1000 MPLBACKEND=Agg $(BIN)/python -m pytest -q tests/test_batch.py tests/test_batch_speed.py
 
 # the property fuzz of tests/test_fuzz.py with ten times the CI examples (~110,000)
 fuzz: $(STAMP)

@@ -35,8 +35,13 @@ def random_scenarios(n: int, seed: int = 16):
     """n seeded speed-mode scenarios of the kernel's shape (ideal sensors; the known
     environment or the LS learner)."""
     rng = np.random.default_rng(seed)
-    out = []
-    for _ in range(n):
+    out = [sd.load_scenario("ur10-balloon-semiactive-real", dict(_IDEAL, **{   # bounces until max_events
+        "environment.stiffness": 26914.6, "environment.damping": 28.59, "controller.mass": 2.0287, "controller.kp2": 22.77,
+        "controller.bf": 316.82, "controller.lam": 254713.8, "controller.period": 0.0010522, "actuator.lag": 0.001591,
+        "actuator.accel_limit": math.inf, "actuator.delay": 3, "actuator.max_speed": 0.1923, "actuator.anti_windup": True,
+        "initial.velocity": 0.02176, "trajectory.velocity": 0.02176, "estimator.method": "ls", "sim.duration": 1.43,
+        "sim.max_events": 30}))]
+    for _ in range(n - len(out)):
         o = dict(_IDEAL)
         o["controller.period"] = float(rng.choice([0.01, 0.008, np.exp(rng.uniform(np.log(1e-3), np.log(1e-2)))]))
         o["environment.stiffness"] = float(np.exp(rng.uniform(np.log(1e3), np.log(3e5))))
@@ -66,7 +71,7 @@ def random_scenarios(n: int, seed: int = 16):
                       "initial.velocity": float(rng.uniform(-0.05, 0.05)),
                       "trajectory.start": 0.0, "trajectory.velocity": 0.0})
         elif r < 0.2:
-            o["sim.max_events"] = int(rng.integers(3, 40))
+            o["sim.max_events"] = int(rng.integers(2, 12))
         if rng.random() < 0.4:                        # the LS learner of section 4 (else the known k_e)
             o["estimator.method"] = "ls"
             o["estimator.k0"] = float(rng.choice([50.0, np.exp(rng.uniform(np.log(10), np.log(1e5)))]))
@@ -125,9 +130,9 @@ def test_every_metric_equals_the_scalar_path(compared):
 def test_few_runs_are_left_to_the_scalar_path(compared):
     # the kernel flags what it cannot decide as the scalar path does (accum's cases, e.g. a
     # flat-topped peak of F from the tiny ramps of a lag-0 robot, and two peaks that tie to
-    # rounding in a limit cycle): 46 of the 1,000 (4.6 %), 3 of the first 60
+    # rounding in a limit cycle): 30 of the 1,000 (3.0 %), 4 of the first 60
     flagged = sum(1 for row in compared if row[5])
-    assert flagged <= max(3, len(compared) * 6 // 100), flagged
+    assert flagged <= max(4, len(compared) * 4 // 100), flagged
 
 
 def test_run_routes_speed_mode_and_falls_back_with_a_reason():

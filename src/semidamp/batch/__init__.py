@@ -4,8 +4,9 @@
 (:func:`semidamp.simulate` + :func:`semidamp.contact_metrics`) gives: the metrics dict,
 success and message. Scenarios the compiled loop reproduces exactly are run there
 (:mod:`semidamp.batch.sampled`: the sampled force loop with ideal sensors, no learner
-and the bilateral surface, any λ); every other one, and every run the kernel flags
-as undecidable (see :mod:`semidamp.batch.accum`), runs on the scalar path.
+and the bilateral surface, any λ; :mod:`semidamp.batch.speed`: the speed-mode loop);
+every other one, and every run the kernel flags as undecidable (see
+:mod:`semidamp.batch.accum`), runs on the scalar path.
 :func:`unsupported` says why a scenario is not for the kernel.
 
 Needs numba (the ``sweep`` extra); the first call compiles (cached on disk).
