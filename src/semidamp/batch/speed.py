@@ -33,12 +33,12 @@ import math
 import numpy as np
 from numba import njit
 
+from ..estimation.base import HUGE, TINY
 from . import accum as A
 from .held import held_eval
-from ..estimation.base import HUGE, TINY
 from .locate import candidate, root_of
-from .speed_pieces import CONST, LAG, accel, advance, held_form, locate_piece, node_table, pieces
 from .sampled import FAIL_CHATTER, FAIL_DIVERGED, FAIL_EVENTS, FAIL_NONE, P_SIZE, ST_SIZE, _law
+from .speed_pieces import CONST, LAG, accel, advance, held_form, locate_piece, node_table, pieces
 
 __all__ = ["unsupported", "parameters", "run_speed", "run_speed_batch", "PS_SIZE"]
 
@@ -78,8 +78,10 @@ def unsupported(scenario) -> str | None:
         return "speed mode with a sensor model: not in the batched kernel yet"
     if scenario.environment.unilateral:
         return "speed mode on a unilateral surface (a second guard): not in the batched kernel yet"
-    if c.kind != "paper" or believed_surface(scenario) != (0.0, 0.0, False):
-        return f"speed mode with controller.kind = {c.kind} or a surface not where it is: not in the batched kernel"
+    if c.kind != "paper":
+        return f"speed mode with controller.kind = {c.kind}: not in the batched kernel (the paper's law only)"
+    if believed_surface(scenario) != (0.0, 0.0, False):
+        return "speed mode with the surface believed elsewhere or unknown: not in the batched kernel"
     if a.lag == 0.0 and not math.isfinite(a.accel_limit):
         return "speed mode with an ideal follower (lag 0, no acceleration limit): not in the batched kernel yet"
     return None
@@ -208,11 +210,16 @@ def _close(S, stack, R, t, x, v, fc, ke, be, nd_lag, nd_free, T, scratch):
 
 @njit(cache=True)
 def _open(R, t, x, v, kind, w, fc):
+    """Hold the first row of the next interval: t [s], x [m], ẋ [m/s], its piece (kind,
+    w) and the command F_c [N] logged there."""
     R[0], R[1], R[2], R[3], R[4], R[5] = t, x, v, kind, w, fc
 
 
 @njit(cache=True)
 def _run(p, out, status):
+    """One run of parameters p (:data:`PS_SIZE`) into its figures ``out`` and ``status``:
+    ``sim.velocity.speed_plant`` driven by ``sim.common.sampler`` and
+    :class:`~semidamp.control.speed.SpeedMode`, period by period."""
     ke_e, be_e = p[2], p[3]
     T, t_end, x, v, limit, max_events = p[9], p[10], p[11], p[12], p[13], p[14]
     Mc, lag, acc, delay, vmax, aw = p[_MC], p[_LAG], p[_ACC], int(p[_DELAY]), p[_VMAX], p[_AW] != 0.0
