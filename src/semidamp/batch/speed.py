@@ -23,7 +23,8 @@ closed-form least squares of :class:`~semidamp.estimation.rls.LSEstimator`.
 Not here (they run on the scalar path, see :func:`unsupported`): the other learners, a
 sensor model, the unilateral surface, controllers other than the paper's with the surface
 known, and the ideal follower (lag 0 without an acceleration limit: its velocity jumps
-at every sample).
+at every sample, and there the dense refiner finds a peak of F, a one-sided limit, by a
+bounded search good to about 1e-8 relative, so the scalar path cannot be matched to 1e-9).
 """
 
 from __future__ import annotations
@@ -83,7 +84,9 @@ def unsupported(scenario) -> str | None:
     if believed_surface(scenario) != (0.0, 0.0, False):
         return "speed mode with the surface believed elsewhere or unknown: not in the batched kernel"
     if a.lag == 0.0 and not math.isfinite(a.accel_limit):
-        return "speed mode with an ideal follower (lag 0, no acceleration limit): not in the batched kernel yet"
+        return ("speed mode with an ideal follower (lag 0, no acceleration limit): not in the batched kernel "
+                "(its velocity jumps at every sample, where the scalar refiner's bounded search of a peak of F "
+                "is good to about 1e-8 only)")
     return None
 
 
