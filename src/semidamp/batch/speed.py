@@ -1,0 +1,387 @@
+"""The speed-mode loop of :func:`semidamp.sim.velocity.run_velocity`, compiled, for a
+batch of scenarios, with the contact metrics accumulated on the fly (issue 11).
+
+Operation for operation the scalar loop of section 5.2: at each sample the hybrid
+force law (eqs. 3/9, :func:`~semidamp.batch.sampled._law`), the speed-mode admittance
+of :class:`~semidamp.control.speed.SpeedMode` (with its saturation and, if set, its
+anti-windup), the robot's command delay (whole periods), and the robot's velocity
+response over the period in closed-form pieces (:func:`pieces`, :func:`advance`: an
+acceleration-limited ramp, then the first-order lag or a constant velocity), with
+contact and release located inside each piece by the rule of the scalar loop. Each
+piece is, for the event location and the metrics, the held-input plant
+M ẍ + c ẋ + k x = u of :mod:`~semidamp.batch.held` with (M, c, k, u) = (1, 0, 0, 0)
+(constant velocity), (1, 0, 0, ±a) (ramp) or (τ, 1, 0, v_r) (lag), so the location
+(:mod:`~semidamp.batch.locate`) and the accumulators (:mod:`~semidamp.batch.accum`)
+are the force loop's own. Only ∫|F_c ẋ| dt is accumulated here, since the held command
+F_c is not that input.
+
+With ``estimator.method = "ls"`` the learner of section 4 runs in the loop as
+:class:`~semidamp.control.learning.Learning` runs it (its clock from the first sample in
+contact, the k_min floor, x_fd = F_d/k̂ for the law from that sample on), with the
+closed-form least squares of :class:`~semidamp.estimation.rls.LSEstimator`.
+
+Not here (they run on the scalar path, see :func:`unsupported`): the other learners, a
+sensor model, the unilateral surface, controllers other than the paper's with the surface
+known, and the ideal follower (lag 0 without an acceleration limit: its velocity jumps
+at every sample, and there the dense refiner finds a peak of F, a one-sided limit, by a
+bounded search good to about 1e-8 relative, so the scalar path cannot be matched to 1e-9).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..estimation.base import HUGE, TINY
+from . import accum as A
+from .held import held_eval
+from .locate import candidate, root_of
+from .sampled import FAIL_CHATTER, FAIL_DIVERGED, FAIL_EVENTS, FAIL_NONE, P_SIZE, ST_SIZE, _law
+from .speed_pieces import CONST, LAG, accel, advance, held_form, locate_piece, node_table, pieces
+
+__all__ = ["unsupported", "parameters", "run_speed", "run_speed_batch", "PS_SIZE"]
+
+#: Parameter slots: the force loop's (:data:`~semidamp.batch.sampled.P_SIZE`), then
+#: M_c (admittance mass), τ (lag), a (acceleration limit), d (delay, periods),
+#: v_max, anti-windup (0/1), and the learner: ls (0/1), its period, k_min, k₀, b₀,
+#: p0_k, p0_b.
+PS_SIZE = P_SIZE + 13
+_MC, _LAG, _ACC, _DELAY, _VMAX, _AW, _EST, _EP, _KMIN, _K0, _B0, _P0K, _P0B = range(P_SIZE, P_SIZE + 13)
+_CHATTER = 3                             # sim.engine.CHATTER
+#: Peaks closer than this (relative) tie: see :func:`_tie`.
+TIE = 1e-12
+
+
+def unsupported(scenario) -> str | None:
+    """Why the compiled speed-mode loop cannot run ``scenario`` exactly, or None.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A speed-mode scenario (``actuator.mode = "velocity"``).
+
+    Returns
+    -------
+    str or None
+    """
+    from ..control import believed_surface
+    c, a = scenario.controller, scenario.actuator
+    if a.mode != "velocity":
+        return f"actuator.mode = {a.mode}: not the speed-mode loop"
+    if not c.period > 0:
+        return "speed mode needs a sampled loop (controller.period > 0)"
+    if scenario.estimator.method not in ("none", "ls"):
+        return (f"speed mode with a learner (estimator.method = {scenario.estimator.method}): "
+                "not in the batched kernel yet")
+    if not scenario.sensor.ideal:
+        return "speed mode with a sensor model: not in the batched kernel yet"
+    if scenario.environment.unilateral:
+        return "speed mode on a unilateral surface (a second guard): not in the batched kernel yet"
+    if c.kind != "paper":
+        return f"speed mode with controller.kind = {c.kind}: not in the batched kernel (the paper's law only)"
+    if believed_surface(scenario) != (0.0, 0.0, False):
+        return "speed mode with the surface believed elsewhere or unknown: not in the batched kernel"
+    if a.lag == 0.0 and not math.isfinite(a.accel_limit):
+        return ("speed mode with an ideal follower (lag 0, no acceleration limit): not in the batched kernel "
+                "(its velocity jumps at every sample, where the scalar refiner's bounded search of a peak of F "
+                "is good to about 1e-8 only)")
+    return None
+
+
+def parameters(scenario) -> np.ndarray:
+    """The kernel's parameter row of a speed-mode scenario (:data:`PS_SIZE` values).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    """
+    from ..control import make_controller, make_speed_mode
+    from . import parameters as force_parameters
+    a, e = scenario.actuator, scenario.estimator
+    speed = make_speed_mode(scenario, make_controller(scenario))
+    p = np.zeros(PS_SIZE)
+    p[:P_SIZE] = force_parameters(scenario)
+    p[P_SIZE:] = (speed.mass, a.lag, a.accel_limit, a.delay, speed.max_speed, 1.0 if speed.anti_windup else 0.0,
+                  1.0 if e.method == "ls" else 0.0, e.period, e.k_min, e.k0, e.b0, e.p0_k, e.p0_b)
+    return p
+
+
+@njit(cache=True)
+def _ls(L, x, v, F, k):
+    """One sample (x [m], ẋ [m/s], F [N]) of ``estimation.rls.LSEstimator.update`` on the
+    sums and prior in L (Σx², Σxẋ, Σẋ², ΣFx, ΣFẋ, then P₀⁻¹ and P₀⁻¹ z₀); returns k̂
+    [N/m] (the previous ``k`` where the sample is rejected or the solve fails)."""
+    if not (abs(x) < HUGE and abs(v) < HUGE and abs(F) < HUGE and x * x + v * v > TINY):   # valid_sample
+        return k
+    sxx, sxv, svv, sfx, sfv = L[0] + x * x, L[1] + x * v, L[2] + v * v, L[3] + F * x, L[4] + F * v
+    if not (math.isfinite(sxx) and math.isfinite(sxv) and math.isfinite(svv) and math.isfinite(sfx)
+            and math.isfinite(sfv)):
+        return k
+    a11, a12, a22 = sxx + L[5], sxv, svv + L[6]
+    c1, c2 = sfx + L[7], sfv + L[8]
+    det = a11 * a22 - a12 * a12
+    if not det > 0.0 or not math.isfinite(det):
+        return k
+    kn, bn = (a22 * c1 - a12 * c2) / det, (a11 * c2 - a12 * c1) / det
+    if not (math.isfinite(kn) and math.isfinite(bn)):
+        return k
+    L[0], L[1], L[2], L[3], L[4] = sxx, sxv, svv, sfx, sfv
+    return kn
+
+
+@njit(cache=True)
+def _energy(S, M, c, k, ke, be, x0, v0, x1, v1, uh, fc, fc_right, dt, nodes):
+    """∫|F_c ẋ| dt [J] over one interval of length dt [s] with F_c = ``fc`` [N] held while
+    the robot moves as the held-input plant (M, c, k, uh) (``nodes``: its table for dt);
+    ``fc_right`` is the command logged at the end row. The split rule of
+    ``accum.interval`` (and of the dense refiner), with F_c apart from the plant's input."""
+    if fc == 0.0:
+        return
+    p0, p1 = fc * v0, fc_right * v1
+    pos, neg = p0 > 0.0 or p1 > 0.0, p0 < 0.0 or p1 < 0.0
+    gl, turn = 0.0, False
+    for j in range(5):
+        vj = nodes[j, 3] * x0 + nodes[j, 4] * v0 + nodes[j, 5] * uh
+        pj = fc * vj
+        gl += A.GL_WEIGHTS[j] * abs(pj)
+        pos, neg, turn = pos or pj > 0.0, neg or pj < 0.0, turn or vj * v0 < 0.0
+    if pos and neg:                              # cut at the turning point of x, if any
+        if v0 * v1 < 0.0:
+            ts = root_of(0, M, c, k, ke, be, x0, v0, uh, 0.0, 0.0, dt)
+            xs = held_eval(M, c, k, x0, v0, uh, ts)[0]
+            S[A.ENERGY] += abs(fc) * (abs(xs - x0) + abs(x1 - xs))
+        else:
+            S[A.ENERGY] += abs(fc) * abs(x1 - x0)
+            if turn:
+                S[A.FALLBACK] = max(S[A.FALLBACK], 1.0)     # ẋ turns twice inside
+    else:
+        S[A.ENERGY] += gl * dt
+
+
+@njit(cache=True)
+def _row(S, stack, t, x, v, ke, be, M, c, k, tr, xr, vr, uh):
+    """``accum.row``; a row at the time of the previous row of the same contact phase
+    (a segment that changes dynamics, a piece of zero length) is not a second grid
+    point of the phase (the metrics drop repeated times there)."""
+    if S[A.INCON] == 1.0 and S[A.PH_ROW] > 0.0 and t == S[A.T_PREV]:
+        S[A.INCON] = 0.0
+        A.row(S, stack, t, x, ke * x + be * v, M, c, k, ke, be, tr, xr, vr, uh)
+        S[A.INCON] = 1.0
+        return
+    r0, rt0 = S[A.PH_RMAX], S[A.PH_RMAX_T]
+    A.row(S, stack, t, x, ke * x + be * v, M, c, k, ke, be, tr, xr, vr, uh)
+    if S[A.PH_RMAX] != r0:
+        _tie(S, r0, rt0, S[A.PH_RMAX], S[A.PH_RMAX_T])
+
+
+@njit(cache=True)
+def _tie(S, a, ta, b, tb):
+    """Flag two peaks of F at different times that tie to rounding (``peak_time_s``
+    then hinges on the last bit of each refinement: the scalar path decides)."""
+    if a > -math.inf and ta != tb and abs(b - a) <= TIE * abs(b):
+        S[A.FALLBACK] = max(S[A.FALLBACK], 6.0)
+
+
+@njit(cache=True)
+def _end_phase(S):
+    """Before ``accum`` closes a contact phase: does its best peak tie the run's so far?"""
+    if S[A.PH_ON] == 1.0:
+        best, t = (S[A.PH_RMAX], S[A.PH_RMAX_T]) if S[A.PH_RMAX] > S[A.PH_GMAX] else (S[A.PH_GMAX], S[A.PH_GMAX_T])
+        _tie(S, S[A.PEAK], S[A.PEAK_T], best, t)
+
+
+@njit(cache=True)
+def _close(S, stack, R, t, x, v, fc, ke, be, nd_lag, nd_free, T, scratch):
+    """A row at t [s] that ends the open interval (started at the row held in R:
+    t, x, ẋ, kind, w, F_c, τ): its integrals, extrema and the row's figures."""
+    rt, rx, rv, kind, w, rfc, lag = R[0], R[1], R[2], int(R[3]), R[4], R[5], R[6]
+    M, c, k, uh = held_form(kind, w, lag)
+    if t > rt:                                   # (an interval of zero length adds nothing)
+        dt, hn = t - rt, T
+        nd = nd_lag if kind == LAG else nd_free
+        if not abs(dt - T) <= 1e-9 * T:          # a piece shorter than the period
+            node_table(kind, lag, dt, scratch)
+            nd, hn = scratch, dt
+        e, fb = S[A.ENERGY], S[A.FALLBACK]
+        A.interval(S, M, c, k, ke, be, rt, rx, rv, t, x, v, uh, uh, nd, hn)
+        S[A.ENERGY], S[A.FALLBACK] = e, fb      # the plant's input is not F_c: ∫|F_c ẋ| is ours
+        _energy(S, M, c, k, ke, be, rx, rv, x, v, uh, rfc, fc, dt, nd)
+    _row(S, stack, t, x, v, ke, be, M, c, k, rt, rx, rv, uh)
+
+
+@njit(cache=True)
+def _open(R, t, x, v, kind, w, fc):
+    """Hold the first row of the next interval: t [s], x [m], ẋ [m/s], its piece (kind,
+    w) and the command F_c [N] logged there."""
+    R[0], R[1], R[2], R[3], R[4], R[5] = t, x, v, kind, w, fc
+
+
+@njit(cache=True)
+def _run(p, out, status):
+    """One run of parameters p (:data:`PS_SIZE`) into its figures ``out`` and ``status``:
+    ``sim.velocity.speed_plant`` driven by ``sim.common.sampler`` and
+    :class:`~semidamp.control.speed.SpeedMode`, period by period."""
+    ke_e, be_e = p[2], p[3]
+    T, t_end, x, v, limit, max_events = p[9], p[10], p[11], p[12], p[13], p[14]
+    Mc, lag, acc, delay, vmax, aw = p[_MC], p[_LAG], p[_ACC], int(p[_DELAY]), p[_VMAX], p[_AW] != 0.0
+    S, stack = A.new_state(p[4])
+    nd_free, nd_lag = np.empty((5, 6)), np.empty((5, 6))     # the node tables of a whole period
+    node_table(CONST, lag, T, nd_free)
+    if lag > 0.0:
+        node_table(LAG, lag, T, nd_lag)
+    s0 = -1.0 if (x == 0.0 and 1.0 * v < 0.0) else (1.0 if x >= 0.0 else -1.0)
+    if s0 > 0.0:
+        S[A.TFC], S[A.VFC] = 0.0, v
+    A.begin_segment(S, stack, s0 > 0.0, 0.0)
+    ke, be = (ke_e, be_e) if s0 > 0.0 else (0.0, 0.0)
+    v_cmd = v                                    # SpeedMode.reset(initial velocity)
+    learns, ep, k_min = p[_EST] != 0.0, p[_EP], p[_KMIN]
+    pl = p.copy()                                # the law's row: x_fd = F_d / pl[2]
+    L = np.zeros(9)                              # the LS sums, then its prior
+    k_hat, t_first, t_due = p[_K0], math.inf, math.inf
+    if learns:
+        pl[2] = max(p[_K0], k_min)               # make_loop: z₀ (floored) until learned
+        w1, w2 = 1.0 / p[_P0K], 1.0 / p[_P0B]
+        L[5], L[6], L[7], L[8] = w1, w2, w1 * p[_K0], w2 * p[_B0]
+    line = np.full(max(delay, 1), v)             # DelayLine, full of the initial velocity
+    head = 0
+    dv = acc * T
+    scratch = np.empty((5, 6))
+    R = np.zeros(7)                              # the open interval's first row (see _close)
+    R[6] = lag
+    seg_kind = -1
+    n_periods = math.ceil(t_end / T - 1e-9)
+    events, stuck, fail, t_fail = 0, 0, FAIL_NONE, 0.0
+    u = 0.0
+    for kp in range(n_periods):
+        t = kp * T
+        t_next = (kp + 1) * T
+        if t_next > t_end:
+            t_next = t_end
+        F = ke * x + be * v
+        if learns and x >= 0.0:                  # Learning.observe: the controller sees contact
+            if t_first == math.inf:
+                t_first = t_due = t
+            if t >= t_due - 1e-12 * max(1.0, abs(t)):
+                k_hat = _ls(L, x, v, F, k_hat)
+                pl[2] = k_hat if k_hat > k_min and k_hat < math.inf else k_min    # x_fd = F_d/k (eq. 5)
+                t_due = t_first + (math.floor((t - t_first) / ep + 1e-9) + 1) * ep
+        u = _law(pl, t, x, v, F)
+        vr = v_cmd + T * (u - F) / Mc           # section 5.2: v_cmd,k = v_cmd,k−1 + T (F_c − F)/M
+        if aw:                                   # anti-windup: the acceleration the robot applies
+            if vr > v_cmd + dv:
+                vr = v_cmd + dv
+            elif vr < v_cmd - dv:
+                vr = v_cmd - dv
+        if vr > vmax:
+            vr = vmax
+        elif vr < -vmax:
+            vr = -vmax
+        v_cmd = vr
+        if delay:                                # the reference sent d periods ago
+            line[head], vr = vr, line[head]
+            head = head + 1 if head + 1 < delay else 0
+        npc, ka, wa, da, kb, wb, db = pieces(v, vr, lag, acc, t_next - t)
+        tc = t
+        for ip in range(npc):
+            kind, w, d = (ka, wa, da) if ip == 0 else (kb, wb, db)
+            t1 = tc + d
+            if seg_kind >= 0 and kind != seg_kind:
+                # the dynamics change: the segment ends here and a new one starts at this point
+                _close(S, stack, R, tc, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
+                S[A.SEG] += 1.0                  # the same contact phase goes on
+                _row(S, stack, tc, x, v, ke, be, 1.0, 0.0, 0.0, tc, x, v, 0.0)
+            elif seg_kind >= 0:
+                _close(S, stack, R, tc, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
+            else:
+                _row(S, stack, tc, x, v, ke, be, 1.0, 0.0, 0.0, tc, x, v, 0.0)
+            seg_kind = kind
+            _open(R, tc, x, v, kind, w, u)
+            while True:
+                x1, v1, a1 = advance(kind, x, v, w, t1 - tc, lag)
+                a0 = accel(kind, v, w, lag)
+                if t1 <= tc or candidate(s0, x, v, a0, x1, v1, a1, t1 - tc) == 0:
+                    x, v, tc = x1, v1, t1
+                    break
+                te = locate_piece(s0, kind, x, v, a0, x1, v1, a1, w, lag, tc, t1)
+                if math.isnan(te):
+                    x, v, tc = x1, v1, t1
+                    break
+                ve = advance(kind, x, v, w, te - tc, lag)[1]
+                xe = 0.0                         # snapped onto the surface
+                s0 = -s0
+                events += 1
+                if events >= max_events:
+                    fail = FAIL_EVENTS
+                else:
+                    stuck = stuck + 1 if te <= tc else 0
+                    if stuck > _CHATTER:
+                        fail = FAIL_CHATTER
+                _close(S, stack, R, te, xe, ve, u, ke, be, nd_lag, nd_free, T, scratch)
+                A.event(S, s0 > 0.0, te, ve)
+                if fail != FAIL_NONE:
+                    t_fail = te
+                    break
+                ke, be = (ke_e, be_e) if s0 > 0.0 else (0.0, 0.0)
+                _end_phase(S)
+                A.begin_segment(S, stack, s0 > 0.0, te)
+                x, v, tc = xe, ve, te
+                _row(S, stack, tc, x, v, ke, be, 1.0, 0.0, 0.0, tc, x, v, 0.0)
+                _open(R, tc, x, v, kind, w, u)
+                if t1 <= tc:
+                    break
+            if fail != FAIL_NONE:
+                break
+        if fail != FAIL_NONE:
+            break
+        if not abs(x) <= limit:                  # NaN and inf fail too
+            _close(S, stack, R, t_next, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
+            fail, t_fail = FAIL_DIVERGED, t_next
+            break
+    if fail == FAIL_NONE:
+        _close(S, stack, R, t_end, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
+    _end_phase(S)
+    A.finish(S, stack, out)
+    status[0] = 1.0 if fail == FAIL_NONE else 0.0
+    status[1] = fail
+    status[2] = t_fail
+    status[3] = events
+    status[4] = S[A.FALLBACK]
+
+
+@njit(cache=True)
+def run_speed_batch(P, OUT, STATUS):
+    """Run every row of P (parameters, :data:`PS_SIZE` columns) into OUT
+    (``accum.N_OUT`` figures) and STATUS (``sampled.ST_SIZE`` values)."""
+    for i in range(P.shape[0]):
+        _run(P[i], OUT[i], STATUS[i])
+
+
+def run_speed(scenarios, *, fallback: bool = True) -> list:
+    """The metrics of speed-mode scenarios from the compiled loop (every one must pass
+    :func:`unsupported`).
+
+    Parameters
+    ----------
+    scenarios : sequence of Scenario
+    fallback : bool
+        Give None for a run the kernel flags as undecidable (True: the caller runs it
+        on the scalar path), or its figures anyway (False).
+
+    Returns
+    -------
+    list of (metrics, success, message, "batch") or None
+        As :func:`semidamp.batch.run`.
+    """
+    from . import _figures
+    from .accum import N_OUT
+    scenarios = list(scenarios)
+    if not scenarios:
+        return []
+    P = np.stack([parameters(s) for s in scenarios])
+    OUT, ST = np.empty((len(P), N_OUT)), np.empty((len(P), ST_SIZE))
+    run_speed_batch(P, OUT, ST)
+    return [None if fallback and ST[i, 4] else _figures(OUT[i], ST[i], s.sim.divergence_limit)
+            for i, s in enumerate(scenarios)]
