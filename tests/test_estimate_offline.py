@@ -19,19 +19,31 @@ def cli(capsys, *argv):
     return code, out, err
 
 
-def spring_bench(seed=3, k=8000.0, b=12.0, n=1500, noise=0.05, bias=0.2, poor=False):
+def spring_bench(seed=3, k=8000.0, b=12.0, n=1500, noise=0.05, bias=0.2, poor=False, offset=2e-3,
+                 still=(0.5, 1.0), rest=2e-3):
     """A two-mass spring bench at 1 kHz: the measured spring force F = k (x1 − x2) +
-    b (ẋ1 − ẋ2) + bias + noise against the relative motion x = x1 − x2, with a segment
-    of poor excitation (the bench at rest) in the middle when ``poor``."""
+    b (ẋ1 − ẋ2) + bias + noise against the relative motion x = x1 − x2 (oscillating
+    about ``offset`` [m]), with a segment of poor excitation over ``still`` [s] (the
+    bench at rest at x = ``rest`` [m]) when ``poor``."""
     rng = np.random.default_rng(seed)
     t = np.arange(n) * 1e-3
-    x = 1e-3 * (np.sin(2 * np.pi * 3 * t) + 0.4 * np.sin(2 * np.pi * 11 * t + 1.0)) + 2e-3
+    x = 1e-3 * (np.sin(2 * np.pi * 3 * t) + 0.4 * np.sin(2 * np.pi * 11 * t + 1.0)) + offset
     v = np.gradient(x, t)
     if poor:
-        still = (t > 0.5) & (t < 1.0)
-        x[still], v[still] = 2e-3, 0.0
+        quiet = (t > still[0]) & (t < still[1])
+        x[quiet], v[quiet] = rest, 0.0
     f = k * x + b * v + bias + rng.normal(0.0, noise, n)
     return Log(t=t, x=x, xdot=v, force=f)
+
+
+def resting_bench(strong=False):
+    """The logs that drove the unconstrained learners to negative stiffness: a 2000 N/m
+    bench excited for 1.5 s, then 1.5 s at rest at a small compression (x = −0.2 mm)
+    with a 0.5 N force-sensor bias and 0.3 N noise. At rest F ≈ bias while x < 0, so
+    the recent samples alone say k < 0; ``strong`` (a 5 N bias at −0.5 mm) makes the
+    whole log say so too."""
+    return spring_bench(k=2000.0, n=3000, noise=0.3, bias=5.0 if strong else 0.5, poor=True, offset=0.0,
+                        still=(1.5, 3.0), rest=-5e-4 if strong else -2e-4)
 
 
 @pytest.mark.parametrize("method", LEARNING_METHODS)
@@ -99,3 +111,74 @@ def test_converged_s_is_reported_offline(capsys, tmp_path):
     log = spring_bench(noise=0.0, bias=0.0)
     r = estimate_log(log, "ls", all_rows=True)
     assert r["converged_s"] is not None and 0.0 <= r["converged_s"] < 0.1
+
+
+# ---------------------------------------------------------------- physical constraints
+def _rest_fit(log):
+    quiet = log.t > 1.5
+    return np.linalg.lstsq(np.column_stack([log.x[quiet], log.xdot[quiet]]), log.force[quiet], rcond=None)[0]
+
+
+@pytest.mark.parametrize("method", ["rls", "lbfgs"])
+def test_the_learners_that_ended_at_negative_k_are_held_feasible_and_say_so(method, monkeypatch):
+    """rls and lbfgs ended this log at k = −645 and −660 N/m (the rest segment alone fits
+    k = −511 N/m; the whole-log fit is 1887 N/m). With the constraint every estimate is
+    physical and the projections are counted."""
+    from tests.test_estimators import unconstrained
+    log = resting_bench()
+    assert _rest_fit(log)[0] < -400.0 and whole_log_fit(log.x, log.xdot, log.force)["k"] > 1800.0
+    r = estimate_log(log, method, all_rows=True)
+    assert r["k"] >= 100.0 and r["b"] >= 0.0
+    assert all(k >= 100.0 and b >= 0.0 for _, k, b in r["history"])
+    c = r["constraints"]
+    assert c["k_min"] == 100.0 and c["projected_updates"] > 0
+    with monkeypatch.context() as mp:
+        unconstrained(mp)
+        free = estimate_log(log, method, all_rows=True)
+    assert free["k"] < 0.0 and free["constraints"]["projected_updates"] == 0     # the failure it fixes
+
+
+@pytest.mark.parametrize("method", LEARNING_METHODS)
+def test_every_learner_on_a_log_that_says_k_below_k_min(method, monkeypatch):
+    """With a 5 N bias at rest the whole log fits k = −569 N/m: every learner ends on the
+    bound k = k_min, reports it active with its count of projected updates, and warns;
+    unconstrained, each one ended at negative k."""
+    from tests.test_estimators import unconstrained
+    log = resting_bench(strong=True)
+    assert whole_log_fit(log.x, log.xdot, log.force)["k"] < -500.0
+    r = estimate_log(log, method, all_rows=True)
+    c = r["constraints"]
+    assert r["k"] == 100.0 and r["b"] >= 0.0 and c["k_active"] and c["projected_updates"] > 0
+    assert any("held by its bound k ≥ k_min = 100 N/m" in w for w in r["warnings"])
+    with monkeypatch.context() as mp:
+        unconstrained(mp)
+        assert estimate_log(log, method, all_rows=True)["k"] < 0.0
+
+
+def test_constrained_ls_is_the_bounded_least_squares_solution():
+    """The ls learner's constrained estimate against scipy's BVLS on the same cost (the
+    samples plus its prior rows), and the cumulative BFGS reaches the same minimiser."""
+    from scipy.optimize import lsq_linear
+    from semidamp.estimation import LSEstimator
+    log = resting_bench(strong=True)
+    e = LSEstimator()
+    X = np.column_stack([log.x, log.xdot])
+    rows = np.vstack([X, np.diag(1.0 / np.sqrt(e.p0))])
+    rhs = np.concatenate([log.force, np.array([e.k0, e.b0]) / np.sqrt(e.p0)])
+    ref = lsq_linear(rows, rhs, bounds=([100.0, 0.0], [np.inf, np.inf]), method="bvls").x
+    r = estimate_log(log, "ls", all_rows=True)
+    assert (r["k"], r["b"]) == pytest.approx(tuple(ref), rel=1e-9)
+    cum = estimate_log(log, "bfgs-cumulative", all_rows=True)
+    assert (cum["k"], cum["b"]) == pytest.approx(tuple(ref), rel=1e-3)
+
+
+def test_estimate_json_reports_the_constraint(capsys, tmp_path):
+    log = resting_bench()
+    rows = [("t", "x", "xdot", "force")] + list(zip(log.t, log.x, log.xdot, log.force))
+    _write(tmp_path / "bench.csv", rows)
+    code, out, err = cli(capsys, "estimate", str(tmp_path / "bench.csv"), "--method", "rls", "--all-rows", "--json")
+    data = json.loads(out)
+    assert code == 0 and data["k"] == 100.0
+    assert data["constraints"] == {"k_min": 100.0, "k_active": True, "b_active": False,
+                                   "projected_updates": data["constraints"]["projected_updates"]}
+    assert data["constraints"]["projected_updates"] > 0 and "held by its bound" in err

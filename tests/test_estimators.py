@@ -14,6 +14,7 @@ import semidamp as sd
 from semidamp.analysis import estimator_metrics
 from semidamp.estimation import (LEARNING_METHODS, Estimate, Estimator, LSEstimator, RLSEstimator, bfgs_minimize,
                                  make_estimator, wolfe_step)
+from semidamp.estimation.base import K_MIN, EstimatorBase, project_box
 
 KE, BE = 1e4, 20.0
 
@@ -85,7 +86,7 @@ def test_gradient_is_eq20():
     r = F - z @ [x, v]
     g_eq20 = np.array([-2 * x * r, -2 * v * r])                                # eq. (20)
     np.testing.assert_allclose(approx_fprime(z, J, 1e-6), g_eq20, rtol=1e-5)
-    _, _, _, it = bfgs_minimize(tuple(z), (1, 0, 1), (x * x, x * v, v * v), (F * x, F * v),
+    _, _, _, it, _ = bfgs_minimize(tuple(z), (1, 0, 1), (x * x, x * v, v * v), (F * x, F * v),
                                 delta1=0.1, delta2=0.5, eps=1e300, n_max=5)
     assert it == 0                                                             # ‖∇J‖ <= ε: no iteration
 
@@ -97,7 +98,7 @@ def test_one_bfgs_iteration_matches_scipy_minimize():
     J = lambda z: (F - z @ phi) ** 2
     G = lambda z: -2 * phi * (F - z @ phi)
     ref = minimize(J, z0, jac=G, method="BFGS", options={"maxiter": 1, "gtol": 1e-30})
-    z, H, _, it = bfgs_minimize((0.0, 0.0), (1.0, 0.0, 1.0), (0.25, 0.25, 0.25), (F * 0.5, F * 0.5),
+    z, H, _, it, _ = bfgs_minimize((0.0, 0.0), (1.0, 0.0, 1.0), (0.25, 0.25, 0.25), (F * 0.5, F * 0.5),
                                 delta1=1e-4, delta2=0.9, eps=1e-30, n_max=1)
     assert it == 1
     np.testing.assert_allclose(z, ref.x, rtol=1e-12, atol=1e-15)
@@ -163,10 +164,18 @@ def test_every_accepted_step_satisfies_wolfe(px, pv, scale, F, h1, h2, corr, d1,
 # ---------------------------------------------------------------- in the loop
 @pytest.fixture(scope="module")
 def learned():
-    out = {}
-    for m in LEARNING_METHODS:
-        r = sd.simulate(sd.load_scenario("paper-fig8-learning", {"estimator.method": m}))
-        out[m] = (r, estimator_metrics(r))
+    """The paper's learning scenario per method; ``active[m]`` records the constraint's
+    activity flags of every update the learner published."""
+    out, active = {}, {}
+    orig = EstimatorBase._publish
+    with pytest.MonkeyPatch.context() as mp:
+        for m in LEARNING_METHODS:
+            seen = active[m] = []
+            mp.setattr(EstimatorBase, "_publish",
+                       lambda self, k, b, c, a=None, seen=seen: seen.append(a) or orig(self, k, b, c, a))
+            r = sd.simulate(sd.load_scenario("paper-fig8-learning", {"estimator.method": m}))
+            out[m] = (r, estimator_metrics(r))
+    out["active"] = active
     return out
 
 
@@ -277,3 +286,80 @@ def test_ls_is_the_batch_least_squares_solution():
     A = np.array([[x, v] for x, v, _ in rows])
     F = np.array([f for *_, f in rows])
     np.testing.assert_allclose([e.estimate.k, e.estimate.b], np.linalg.lstsq(A, F, rcond=None)[0], rtol=1e-9)
+
+
+# ---------------------------------------------------------------- physical constraints
+def unconstrained(monkeypatch):
+    """Take the bounds k̃ ≥ k_min, b̃ ≥ 0 out of every learner: the reference that a run
+    whose constraint never binds must equal bit for bit (and the old behaviour)."""
+    from semidamp.estimation import bfgs, lbfgs, rls
+    orig = bfgs.bfgs_minimize
+
+    def step(k, b, d1, d2, gam, lo1, lo2):
+        s1, s2 = gam * d1, gam * d2
+        return k + s1, b + s2, s1, s2, False, False
+    monkeypatch.setattr(bfgs, "bfgs_minimize", lambda *a, **kw: orig(*a, **{**kw, "lower": None}))
+    monkeypatch.setattr(lbfgs, "active_set", lambda *a: (False, False))
+    monkeypatch.setattr(lbfgs, "pushed_out", lambda *a: None)
+    monkeypatch.setattr(lbfgs, "box_step", step)
+    monkeypatch.setattr(rls, "project_box", lambda k, b, *a: (k, b, False, False))
+
+
+@pytest.mark.parametrize("method", LEARNING_METHODS)
+def test_a_feasible_run_never_activates_the_constraint_and_is_bit_identical(learned, method, monkeypatch):
+    """On the paper's learning scenario every learner stays inside {k̃ ≥ k_min, b̃ ≥ 0}:
+    no update is projected, and the run equals the unconstrained learner's bit for bit."""
+    r, _ = learned[method]
+    flags = learned["active"][method]
+    assert len(flags) == len(r.est_k) > 400
+    assert all(a == (False, False) for a in flags)
+    unconstrained(monkeypatch)
+    free = sd.simulate(sd.load_scenario("paper-fig8-learning", {"estimator.method": method}))
+    for name in ("est_k", "est_b", "x_fd", "x", "force"):
+        assert np.array_equal(getattr(free, name), getattr(r, name)), name
+
+
+def test_project_box_is_the_metric_projection():
+    """Against scipy's bounded least squares (BVLS, an exact active-set method) on
+    min ‖Lᵀ(z − ẑ)‖², W = L Lᵀ, over 400 seeded random metrics and points."""
+    from scipy.optimize import lsq_linear
+    rng = np.random.default_rng(13)
+    for _ in range(400):
+        M = rng.normal(size=(2, 2)) * [1.0, rng.uniform(1e-3, 1e3)]
+        W = M @ M.T + 1e-6 * np.eye(2)
+        zhat = rng.normal(0.0, 300.0, 2) + [50.0, 0.0]
+        k_min = float(rng.uniform(1.0, 200.0))
+        k, b, ka, ba = project_box(float(zhat[0]), float(zhat[1]), W[0, 0], W[0, 1], W[1, 1], k_min)
+        L = np.linalg.cholesky(W)
+        ref = lsq_linear(L.T, L.T @ zhat, bounds=([k_min, 0.0], [np.inf, np.inf]), method="bvls").x
+        assert k >= k_min and b >= 0.0
+        np.testing.assert_allclose([k, b], ref, rtol=1e-7, atol=1e-7 * (1 + np.abs(zhat).max()))
+        inside = zhat[0] >= k_min and zhat[1] >= 0
+        assert (ka or ba) != inside and (not ka or k == k_min) and (not ba or b == 0.0)
+
+
+@given(st.lists(st.tuples(st.floats(-1e-2, 1e-2), st.floats(-2.0, 2.0), st.floats(-500.0, 500.0)),
+                min_size=1, max_size=40),
+       st.sampled_from(LEARNING_METHODS), st.floats(1e-3, 1e4))
+@settings(max_examples=300, deadline=None, derandomize=True)
+def test_every_estimate_is_physical_on_any_data(rows, method, k_min):
+    """Whatever the samples (signs, noise, no physics at all), every published estimate
+    has k̃ ≥ k_min and b̃ ≥ 0, and the activity flags agree with the bounds."""
+    e = make_estimator(method, k_min=k_min)
+    for x, v, f in rows:
+        est = e.update(x, v, f)
+        assert est.k >= k_min and est.b >= 0.0, (est, e.constraints)
+        ka, ba = e.active
+        assert (not ka or est.k == k_min) and (not ba or est.b == 0.0)
+    assert 0 <= e.projected <= e.estimate.n_updates
+
+
+def test_k_min_is_validated_and_an_outside_prior_starts_on_the_bound():
+    for m in LEARNING_METHODS:
+        for bad in (0.0, -1.0, math.nan, math.inf):
+            with pytest.raises(ValueError, match="estimator.k_min"):
+                make_estimator(m, k_min=bad)
+        e = make_estimator(m, k0=10.0, b0=-3.0, k_min=50.0)
+        assert (e.estimate.k, e.estimate.b) == (50.0, 0.0) and e.active == (True, True)
+        assert e.constraints == {"k_min": 50.0, "k_active": True, "b_active": True, "projected_updates": 0}
+    assert K_MIN == sd.load_scenario("paper-fig8").estimator.k_min == 100.0   # one default, the schema's

@@ -12,10 +12,11 @@ raises.
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Callable
 
-__all__ = ["wolfe_step", "LineSearchWarning"]
+__all__ = ["wolfe_step", "LineSearchWarning", "active_set", "pushed_out", "box_step"]
 
 
 class LineSearchWarning(RuntimeWarning):
@@ -74,3 +75,49 @@ def wolfe_step(phi: Callable[[float], tuple[float, float]], phi0: float, dphi0: 
         return g
     warnings.warn(f"no Wolfe step within {max_iter} trials", LineSearchWarning, stacklevel=2)
     return None
+
+
+# ---------------------------------------------------------------- the box z ≥ lower
+# The learners' projected quasi-Newton steps on C = {k̃ ≥ k_min, b̃ ≥ 0} (Bertsekas,
+# *Nonlinear Programming*, 2nd ed., §2.3): shared by bfgs and lbfgs.
+
+def active_set(k: float, b: float, g1: float, g2: float, lo1: float, lo2: float) -> tuple[bool, bool]:
+    """Variables at their lower bound whose gradient points out of the box (fixed for
+    this iteration; their projected gradient is zero)."""
+    return k <= lo1 and g1 > 0.0, b <= lo2 and g2 > 0.0
+
+
+def pushed_out(k: float, b: float, d1: float, d2: float, lo1: float, lo2: float,
+               fix1: bool, fix2: bool) -> tuple[bool, bool] | None:
+    """The active set grown by one variable that sits on its bound and that the direction
+    d would push out of the box (through the coupling of B⁻¹), or None when d is
+    feasible."""
+    if k <= lo1 and d1 < 0.0 and not fix1:
+        return True, fix2
+    if b <= lo2 and d2 < 0.0 and not fix2:
+        return fix1, True
+    return None
+
+
+def box_step(k: float, b: float, d1: float, d2: float, gam: float, lo1: float, lo2: float):
+    """z + γd, cut at the boundary of the box when it would leave it.
+
+    Along a descent direction of a convex J, the cut step γ' = max{γ' ≤ γ: z + γ'd ∈ C}
+    still satisfies the sufficient decrease (30): φ(γ') ≤ (1 − γ'/γ)φ(0) + (γ'/γ)φ(γ).
+    A step inside the box is γd exactly (the unconstrained arithmetic).
+
+    Returns
+    -------
+    k, b, s1, s2, hit1, hit2
+        The new point, the step taken, and which bound it landed on.
+    """
+    cap1 = (k - lo1) / -d1 if d1 < 0.0 else math.inf
+    cap2 = (b - lo2) / -d2 if d2 < 0.0 else math.inf
+    if gam < cap1 and gam < cap2:
+        s1, s2 = gam * d1, gam * d2
+        return k + s1, b + s2, s1, s2, False, False
+    gam = min(cap1, cap2)
+    hit1, hit2 = cap1 <= cap2, cap2 <= cap1
+    kk = lo1 if hit1 else k + gam * d1            # the blocking variable lands on its bound exactly
+    bb = lo2 if hit2 else b + gam * d2
+    return kk, bb, kk - k, bb - b, hit1, hit2

@@ -59,8 +59,13 @@ def whole_log_fit(x: np.ndarray, xdot: np.ndarray, force: np.ndarray) -> dict:
     return out
 
 
-def _warnings(fit: dict, online: dict) -> list[str]:
+def _warnings(fit: dict, online: dict, constraints: dict | None = None) -> list[str]:
     w = []
+    if constraints is not None and (constraints["k_active"] or constraints["b_active"]):
+        held = " and ".join(n for n, on in ((f"k ≥ k_min = {constraints['k_min']:g} N/m", constraints["k_active"]),
+                                            ("b ≥ 0", constraints["b_active"])) if on)
+        w.append(f"the learner's final estimate is held by its bound {held} (the data pull it outside the "
+                 f"physical set; {constraints['projected_updates']} updates were projected)")
     if fit["rows"] < 3:
         w.append(f"only {fit['rows']} contact rows: k and b are not identifiable")
         return w
@@ -82,7 +87,8 @@ def _warnings(fit: dict, online: dict) -> list[str]:
     return w
 
 
-def estimate_log(log, method: str, *, contact_force: float | None = None, all_rows: bool = False) -> dict:
+def estimate_log(log, method: str, *, contact_force: float | None = None, all_rows: bool = False,
+                 k_min: float | None = None) -> dict:
     """Replay a log's contact rows into the learner ``method`` and fit the whole log.
 
     Parameters
@@ -94,6 +100,8 @@ def estimate_log(log, method: str, *, contact_force: float | None = None, all_ro
         Rows with force > this [N] are contact; default: rows with x > 0.
     all_rows : bool
         Use every row (a bilateral spring bench without contact gating).
+    k_min : float or None
+        The learner's lower bound of k [N/m]; None: the default ``estimator.k_min``.
 
     Returns
     -------
@@ -102,7 +110,9 @@ def estimate_log(log, method: str, *, contact_force: float | None = None, all_ro
         contact row to the first update the learner reported converged, None if never),
         ``samples_used`` (rows it accepted), ``rows_rejected`` (contact rows it refused:
         non-finite or |value| ≥ 1e100), ``fit`` (:func:`whole_log_fit` over the same
-        rows), ``warnings`` and ``history`` [(t, k, b)].
+        rows), ``constraints`` (the learner's bounds and their activity: ``k_min``,
+        ``k_active``, ``b_active`` at the end, ``projected_updates``), ``warnings`` and
+        ``history`` [(t, k, b)].
     """
     from . import make_estimator
     if contact_force is not None and not math.isfinite(contact_force):
@@ -112,7 +122,7 @@ def estimate_log(log, method: str, *, contact_force: float | None = None, all_ro
         rows = np.ones(len(t), dtype=bool)
     else:
         rows = f > contact_force if contact_force is not None else x > 0.0
-    est = make_estimator(method)
+    est = make_estimator(method) if k_min is None else make_estimator(method, k_min=k_min)
     hist, converged_at = [], None
     for ti, xi, vi, fi in zip(t[rows].tolist(), x[rows].tolist(), v[rows].tolist(), f[rows].tolist()):
         e = est.update(xi, vi, fi)
@@ -128,4 +138,4 @@ def estimate_log(log, method: str, *, contact_force: float | None = None, all_ro
     return {"method": method, **online,
             "converged_s": None if converged_at is None else converged_at - first,
             "samples_used": used, "rows_rejected": int(rows.sum()) - used, "fit": fit,
-            "warnings": _warnings(fit, online), "history": hist}
+            "constraints": est.constraints, "warnings": _warnings(fit, online, est.constraints), "history": hist}
