@@ -92,3 +92,95 @@ def test_force_noise_on_the_robot_keeps_commands_finite_and_force_bounded(sigma)
     assert s.stopped_by in ("duration", "force_limit")
     assert all(math.isfinite(c) for tw in robot.sent for c in tw)
     assert math.isfinite(s.max_force_N)
+
+
+# ---------------------------------------------------------------- bias drift
+#: Force-sensor bias drifts [N/s]: b(t) = r·t from t = 0 (a sensor zeroed at the start).
+DRIFTS = (0.1, 1.0, -1.0, 5.0, -5.0)
+
+
+@pytest.fixture(scope="module")
+def undrifted():
+    """Each loop's run without drift (the reference of the force bound)."""
+    return {loop: sd.simulate(sd.load_scenario(name, base)) for loop, (name, base) in LOOPS.items()}
+
+
+@pytest.mark.parametrize("rate", DRIFTS)
+def test_force_bias_drift_in_the_sampled_loop(rate, undrifted):
+    """Policy: run on, unflagged. A slow bias is indistinguishable from contact force,
+    so the loop regulates the measured force F + r·t: the true force ends at F_d − r·t,
+    the drift one for one, within the settling band. Commands stay finite and the force
+    stays below the undrifted peak plus |r|·duration."""
+    from semidamp.analysis.metrics import SETTLING_BAND
+    name, base = LOOPS["sampled"]
+    scn = sd.load_scenario(name, {**base, "sensor.force_drift": rate})
+    res = sd.simulate(scn)
+    fd, t_end = scn.controller.force_desired, res.t[-1]
+    assert res.success and np.isfinite(res.command).all() and np.isfinite(res.force).all()
+    assert res.force.max() <= undrifted["sampled"].force.max() + abs(rate) * t_end
+    assert abs(res.force[-1] - (fd - rate * t_end)) <= SETTLING_BAND * fd
+
+
+@pytest.mark.parametrize("rate", [r for r in DRIFTS if abs(r) <= 1.0])
+def test_slow_force_bias_drift_in_the_speed_mode_loop(rate, undrifted):
+    """Speed mode with its learner (ur10-balloon-semiactive, ls): up to 1 N/s the run
+    goes on without a contact loss, the measured force ends where the undrifted run's
+    does (within the settling band), and the peak stays below the undrifted peak plus
+    |r|·duration."""
+    from semidamp.analysis.metrics import SETTLING_BAND
+    name, base = LOOPS["speed"]
+    scn = sd.load_scenario(name, {**base, "sensor.force_drift": rate})
+    res = sd.simulate(scn)
+    ref, t_end = undrifted["speed"], res.t[-1]
+    assert res.success and np.isfinite(res.command).all() and np.isfinite(res.force).all()
+    assert sd.contact_metrics(res)["contact_losses"] == 0
+    assert res.force.max() <= ref.force.max() + abs(rate) * t_end
+    assert abs(res.force[-1] + rate * t_end - ref.force[-1]) <= SETTLING_BAND * scn.controller.force_desired
+
+
+@pytest.mark.parametrize("rate", [r for r in DRIFTS if abs(r) > 1.0])
+def test_fast_force_bias_drift_drives_the_speed_mode_learner_to_its_floor(rate):
+    """At 5 N/s the bias at touch (≈ ±1.5 N at t ≈ 0.3 s) is most of the first contact
+    samples' force, so the learner is pulled to k̂ = k_min (10 N/m here), x_fd =
+    F_d / k_min = 1 m, and the loop loses contact. What holds: finite commands and
+    forces, and success with the run completed. What does not: the force bound (the
+    peak is 51 N at +5 N/s, 173 N at −5 N/s, against 17 N undrifted; see the README's
+    reliability table). On the robot the force limit stops it
+    (:func:`test_force_bias_drift_on_the_robot`)."""
+    name, base = LOOPS["speed"]
+    scn = sd.load_scenario(name, {**base, "sensor.force_drift": rate})
+    res = sd.simulate(scn)
+    assert res.success and np.isfinite(res.command).all() and np.isfinite(res.force).all()
+    assert res.est_k.min() == scn.estimator.k_min
+    assert sd.contact_metrics(res)["contact_losses"] > 0
+
+
+@pytest.mark.parametrize("rate", DRIFTS)
+def test_force_bias_drift_on_the_robot(rate):
+    """The robot runtime on the simulated robot, force limit 4·F_d: up to 1 N/s the run
+    completes with the peak below the undrifted one plus |r|·duration; at 5 N/s the
+    force limit stops it. Never a non-finite command."""
+    def go(r):
+        scn = sd.load_scenario("ur10-balloon-semiactive", {"sim.duration": 2.0, "sensor.force_drift": r})
+        robot = Frozen(scn)
+        with robot:
+            s = run(scn, robot, force_limit=40.0)
+        assert all(math.isfinite(c) for tw in robot.sent for c in tw)
+        return s
+    s, ref = go(rate), go(0.0)
+    assert ref.stopped_by == "duration" and math.isfinite(s.max_force_N)
+    if abs(rate) <= 1.0:
+        assert s.stopped_by == "duration" and s.max_force_N <= ref.max_force_N + abs(rate) * 2.0
+    else:
+        assert s.stopped_by == "force_limit"
+
+
+def test_the_drift_stage_is_linear_in_time_and_constant_without_a_rate():
+    from semidamp.signals import Bias
+    d = Bias(0.5, 2.0)
+    assert [d(t, 1.0, 1e-3) for t in (0.0, 0.25, 3.0)] == [1.5, 2.0, 7.5]
+    assert Bias(0.3)(5.0, 0.1, 1e-3) == 0.1 + 0.3                  # rate 0: u + b, operation for operation
+    with pytest.raises(ValueError, match="rate=nan"):
+        Bias(0.0, math.nan)
+    with pytest.raises(sd.ParameterError, match="sensor.force_drift"):
+        sd.load_scenario("paper-fig5", {"sensor.force_drift": math.inf})

@@ -59,8 +59,11 @@ class Channel:
     period : float
         Sample period [s]; 0 means a sample at every read.
     noise, bias, quantization : float
-        σ of Gaussian noise, constant offset, and quantization step (0: none), in the
+        σ of Gaussian noise, offset at t = 0, and quantization step (0: none), in the
         quantity's unit.
+    drift : float
+        Linear drift of the offset (bias + drift·t), in the quantity's unit per second
+        (0: a constant offset).
     delay : int
         Samples of delay (>= 0).
     cutoff : float
@@ -81,6 +84,7 @@ class Channel:
     bias: float = 0.0
     quantization: float = 0.0
     delay: int = 0
+    drift: float = 0.0
     cutoff: float = 0.0
     dropout: float = 0.0
     rng: np.random.Generator | None = None
@@ -93,14 +97,14 @@ class Channel:
     def ideal(self) -> bool:
         """True when the channel returns the true value at every read."""
         return (self.period == 0 and self.noise == 0 and self.bias == 0 and self.quantization == 0
-                and self.delay == 0 and self.cutoff == 0 and self.dropout == 0)
+                and self.delay == 0 and self.drift == 0 and self.cutoff == 0 and self.dropout == 0)
 
     def reset(self) -> None:
         """Forget history and counters; build the chain from the current settings."""
         self._ideal = self.ideal
         self._hold = Hold(self.period if self.period > 0 else 0.0)
         self._dropout = Dropout(self.dropout, self.rng) if self.dropout > 0 else None
-        stages = [self._hold, Bias(self.bias)]             # bias 0 too: today's u + b + 0.0
+        stages = [self._hold, Bias(self.bias, self.drift)]   # bias 0 too: today's u + b + 0.0
         if self.noise > 0:
             stages.append(Noise(self.noise, self.rng))
         if self.quantization > 0:
@@ -215,5 +219,5 @@ def make_sensors(p) -> SensorSuite:
         chans.append(Channel(period=getattr(p, f"{name}_period"), noise=getattr(p, f"{name}_noise"),
                              bias=getattr(p, f"{name}_bias"), quantization=getattr(p, f"{name}_quantization"),
                              delay=getattr(p, f"{name}_delay"), cutoff=getattr(p, f"{name}_cutoff"),
-                             dropout=getattr(p, f"{name}_dropout"), rng=rng))
+                             dropout=getattr(p, f"{name}_dropout"), drift=getattr(p, f"{name}_drift"), rng=rng))
     return SensorSuite(*chans, velocity_source=p.velocity_source)

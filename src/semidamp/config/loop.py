@@ -143,7 +143,8 @@ class SensorParams:
 
     For each channel ``force``, ``position`` and ``velocity`` (units N, m, m/s):
     ``<ch>_period`` [s] (0: every control sample), ``<ch>_noise`` (σ of seeded
-    Gaussian noise), ``<ch>_bias``, ``<ch>_quantization`` (step, 0: none),
+    Gaussian noise), ``<ch>_bias`` (the offset at t = 0), ``<ch>_drift`` (its linear
+    drift per second: bias + drift·t), ``<ch>_quantization`` (step, 0: none),
     ``<ch>_delay`` [samples], ``<ch>_cutoff`` [Hz] (first-order low-pass, 0: none) and
     ``<ch>_dropout`` (probability a sample is lost; the output holds its last value).
 
@@ -169,6 +170,7 @@ class SensorParams:
     force_delay: int = 0
     force_cutoff: float = 0.0
     force_dropout: float = 0.0
+    force_drift: float = 0.0
     position_period: float = 0.0
     position_noise: float = 0.0
     position_bias: float = 0.0
@@ -176,6 +178,7 @@ class SensorParams:
     position_delay: int = 0
     position_cutoff: float = 0.0
     position_dropout: float = 0.0
+    position_drift: float = 0.0
     velocity_period: float = 0.0
     velocity_noise: float = 0.0
     velocity_bias: float = 0.0
@@ -183,6 +186,7 @@ class SensorParams:
     velocity_delay: int = 0
     velocity_cutoff: float = 0.0
     velocity_dropout: float = 0.0
+    velocity_drift: float = 0.0
     velocity_source: str = "measured"
     seed: int = 0
 
@@ -191,6 +195,7 @@ class SensorParams:
             for name in ("period", "noise", "quantization", "cutoff"):
                 check("sensor", self, f"{ch}_{name}", ge=0.0)
             check("sensor", self, f"{ch}_bias")
+            check("sensor", self, f"{ch}_drift")
             check("sensor", self, f"{ch}_dropout", ge=0.0, lt=1.0)
             check_period(f"sensor.{ch}_period", getattr(self, f"{ch}_period"), zero="a sample at every read")
             check_integer("sensor", self, f"{ch}_delay", unit="samples", high=200)

@@ -6,7 +6,7 @@ stages put them on the true value before the PC's filters
 :class:`~semidamp.signals.chain.Stage` on plain floats:
 
 - :class:`Hold`: sample-and-hold at the sensor's own period;
-- :class:`Bias`, :class:`Noise` (seeded Gaussian), :class:`Quantize`;
+- :class:`Bias` (constant or drifting linearly), :class:`Noise` (seeded Gaussian), :class:`Quantize`;
 - :class:`Delay`: a delay line of whole samples;
 - :class:`Dropout`: a lost sample, after which the channel holds its last output;
 - :class:`SampleNoise`: Gaussian noise on its own, for the estimator's samples of a
@@ -73,24 +73,33 @@ class Hold:
 
 
 class Bias:
-    """A constant offset: u + b.
+    """An offset, constant or drifting linearly: u + b + r·t.
 
     Parameters
     ----------
     bias : float
-        The offset b, in the signal's unit (0: the identity). A −0.0 is stored as +0.0.
+        The offset b at t = 0, in the signal's unit (0: the identity). A −0.0 is
+        stored as +0.0.
+    rate : float
+        Its drift r, in the signal's unit per second (0: a constant offset; the sum is
+        then u + b, operation for operation).
     """
 
-    def __init__(self, bias: float = 0.0) -> None:
+    def __init__(self, bias: float = 0.0, rate: float = 0.0) -> None:
         if not math.isfinite(bias):
             raise ValueError(f"bias={bias!r}: must be finite")
+        if not math.isfinite(rate):
+            raise ValueError(f"rate={rate!r}: must be finite")
         self.bias = float(bias) + 0.0
+        self.rate = float(rate) + 0.0
 
     def reset(self) -> None:
-        """Nothing to forget."""
+        """Nothing to forget (the drift is a function of t)."""
 
     def __call__(self, t: float, u: float, ts: float) -> float:
-        """u + b, in the signal's unit (``t`` [s] and ``ts`` [s] unused)."""
+        """u + b + r·t at time ``t`` [s], in the signal's unit (``ts`` [s] unused)."""
+        if self.rate:
+            return u + (self.bias + self.rate * t)
         return u + self.bias
 
 
