@@ -273,3 +273,31 @@ def test_a_closed_pipe_is_a_quiet_success(monkeypatch):
     monkeypatch.setattr(climod, "cmd_scenarios", closed)
     monkeypatch.setattr(sys, "stderr", io.StringIO())       # main closes stderr on a broken pipe
     assert climod.main(["scenarios"]) == 0
+
+
+STIFF = {"environment.stiffness": 4.2e5, "environment.damping": 671.0, "plant.mass": 0.02,
+         "environment.unilateral": True, "sim.duration": 0.13, "trajectory.kind": "constant_velocity",
+         "trajectory.start": -0.001, "trajectory.velocity": 0.1, "initial.position": -0.001,
+         "initial.velocity": 0.1}
+
+
+@pytest.mark.parametrize("learner", [{"estimator.method": "none"}, {"estimator.period": 1e-5}])
+def test_a_stiff_continuous_run_stops_up_front_with_its_solver_work(learner):
+    """The fuzz's slow case (issue 13): a 20 g plant on k_e = 4.2e5 N/m, b_e = 671 N·s/m.
+    In contact the force feedback of the contact damping gives a closed-loop rate of
+    ~3.4e6 1/s, so the output grid asks for 7.3e-8 s and DOP853's step cap (20 grid
+    steps) for 1.5e-6 s: 8.2e4 steps and 1.6e6 rows for 0.12 s of contact, 16 s (23 s
+    with a 100 kHz learner, whose samples end a region every 1e-5 s). It now stops at
+    the touch, before any of that work, with the estimate in its reason."""
+    from semidamp.sim.common import MAX_SOLVER_STEPS
+    res = sd.simulate(sd.load_scenario("paper-fig8-learning", {**STIFF, **learner}))
+    assert not res.success and "DOP853 steps" in res.message and f"at most {MAX_SOLVER_STEPS:g}" in res.message
+    needed = float(res.message.split("needs about ")[1].split()[0])
+    assert needed > 8e4
+    assert res.t[-1] == pytest.approx(0.01, abs=1e-9) and len(res.t) < 1000   # stopped at the touch
+
+
+def test_a_long_ordinary_continuous_run_is_within_the_solver_budget():
+    """paper-fig8 for 20 s (about 1.5e4 DOP853 steps, 13× the default run) still completes."""
+    res = sd.simulate(sd.load_scenario("paper-fig8", {"sim.duration": 20.0}))
+    assert res.success and res.t[-1] == 20.0

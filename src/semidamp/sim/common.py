@@ -97,6 +97,23 @@ def too_many_rows(rows: float, step: float) -> str | None:
             f"at most {MAX_PERIODS:g} (a stated limit on the work of one run)")
 
 
+#: DOP853 steps one continuous run may take (a stated limit on the work of one run): a
+#: step costs ~0.2 ms in Python with its dense output, so 5e4 steps bound the solver's
+#: work at about 10 s; ``make demo``'s continuous runs need at most 803.
+MAX_SOLVER_STEPS = 5e4
+
+
+def too_many_steps(steps: float, max_step: float) -> str | None:
+    """The failure message when a run's DOP853 regions would need more than
+    :data:`MAX_SOLVER_STEPS` steps, else None: ``steps`` is the estimate (the steps
+    taken so far plus the rest of the run at ``max_step``, the step cap [s] that the
+    current region's fastest time scale sets)."""
+    if steps <= MAX_SOLVER_STEPS:
+        return None
+    return (f"needs about {steps:.3g} DOP853 steps (its fastest time scale caps a step at {max_step:.3g} s); "
+            f"at most {MAX_SOLVER_STEPS:g} (a stated limit on the work of one run)")
+
+
 def diverged(t: float, limit: float) -> str:
     """The failure message of a run whose |x| left ``sim.divergence_limit``."""
     return f"diverged at t={t:.6g} s (|x| > {limit:g} m)"

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..closedloop import continuous_matrix, region_accel
 from ..control.base import Law, PiecewiseAffine
-from .common import diverged, too_many_rows
+from .common import diverged, too_many_rows, too_many_steps
 from .engine import Switching
 from .linear import expm, power_orbit, spectral_radius2
 from .result import Event, Segment
@@ -196,6 +196,7 @@ def run_continuous(scenario, controller, contact, plant, learning, noise) -> tup
         learning.start(t)
         learn(t, x, v)
     rows = 0.0                                   # output samples so far (the stated work limit)
+    steps = 0.0                                  # DOP853 steps so far, at least (the stated work limit)
     while True:
         t_stop = min(learning.next, t_end)
         law = controller.law(sw.controller_signs())
@@ -219,10 +220,14 @@ def run_continuous(scenario, controller, contact, plant, learning, noise) -> tup
             kx, kv, b1 = region_accel(plant, law, ke, be)
             rho = math.sqrt(abs(kx) / plant.mass) + abs(kv - b1 * x) / plant.mass
             h = _grid_step(rho, sim.output_step)
-            fail = too_many_rows(rows + (t_stop - t) / h, h)
+            # DOP853 steps are capped at MAX_STEP_FACTOR·h: the rest of the run at this time scale takes
+            # at least (t_end − t)/cap of them (an estimator sample ends the region, not the time scale)
+            cap = MAX_STEP_FACTOR * h
+            fail = too_many_rows(rows + (t_stop - t) / h, h) or too_many_steps(steps + (t_end - t) / cap, cap)
             if fail:
                 return segments, sw.events, False, fail
             grid, Z, sol, hit, fail = _nonlinear(law, plant, ke, be, (x, v), t, t_stop, h, sw, sim.rtol, sim.atol)
+            steps += (float(grid[-1]) - t) / cap
             seg = Segment(t=grid, z=Z[:, :2], ke=ke, be=be, contact=in_contact, sol=sol, law=law)
         segments.append(seg)
         rows += len(grid)
