@@ -10,7 +10,7 @@ import os
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 import semidamp as sd
@@ -120,3 +120,175 @@ def test_any_log_file_reads_or_is_a_value_error(text, tmp_path_factory):
     except ValueError:
         return
     assert skipped >= 0 and np.isfinite(log.t).all()
+
+
+# ---------------------------------------------------------------- scenario files
+def _toml_value(v) -> str:
+    """One TOML value (floats with nan/inf, strings JSON-escaped, which TOML accepts)."""
+    import json
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf") if math.isinf(v) else repr(v)
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{json.dumps(k)} = {_toml_value(x)}" for k, x in v.items()) + "}"
+    return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+
+
+def _toml(doc: dict) -> str:
+    lines = []
+    for sec, body in doc.items():
+        if isinstance(body, dict):
+            lines.append(f"[{sec}]")
+            lines += [f"{k} = {_toml_value(v)}" for k, v in body.items()]
+        else:
+            lines.insert(0, f"{sec} = {_toml_value(body)}")
+    return "\n".join(lines) + "\n"
+
+
+def _base_docs():
+    import tomllib
+    from importlib.resources import files
+    return {b: tomllib.loads((files("semidamp.scenarios") / f"{b}.toml").read_text(encoding="utf-8")) for b in BASES}
+
+
+DOCS = _base_docs()
+#: TOML-writable hostile values (TOML has no null and no integers beyond 64 bits).
+TOML_VALUES = st.one_of(
+    st.sampled_from([math.nan, math.inf, -math.inf, 1e308, -1e308, 1e-308, 0.0, -0.0, -1.0, 1.0, 0, -1,
+                     2**63 - 1, -2**63, True, False, "", "abc", "inf", "none", [], [1.0], [[1]], {"a": 1}]),
+    st.floats(allow_nan=True, allow_infinity=True), st.integers(-2**63, 2**63 - 1), st.text(max_size=12),
+    st.lists(st.floats(), max_size=3))
+NUMERIC = sorted({f"{sec}.{k}" for d in DOCS.values() for sec, body in d.items() if isinstance(body, dict)
+                  for k, v in body.items() if isinstance(v, float) and not isinstance(v, bool)})
+EDIT = st.one_of(
+    st.tuples(st.just("scale"), st.sampled_from(NUMERIC), st.floats(0.5, 2.0)),     # a plausible variant
+    st.tuples(st.just("scale"), st.sampled_from(NUMERIC), st.floats(0.5, 2.0)),
+    st.tuples(st.just("set"), st.sampled_from(KEYS), TOML_VALUES),                  # a known key, any value
+    st.tuples(st.just("set"), st.sampled_from([f"{s}.bogus" for s in SECTIONS] + ["nosection.key"]), TOML_VALUES),
+    st.tuples(st.just("drop"), st.sampled_from(sorted(SECTIONS)), st.none()),       # a whole section gone
+    st.tuples(st.just("scalar"), st.sampled_from(sorted(SECTIONS)), TOML_VALUES))   # a section that is a value
+
+
+@profile(500, deadline_ms=3000)
+@given(base=st.sampled_from(BASES), edits=st.lists(EDIT, max_size=4),
+       corrupt=st.one_of(st.none(), st.none(), st.none(),
+                         st.tuples(st.integers(0, 10**6), st.binary(min_size=0, max_size=4), st.integers(0, 3))))
+def test_any_scenario_file_simulates_or_is_one_line(base, edits, corrupt, tmp_path_factory, capsys):
+    """``semidamp simulate FILE``: a base scenario's document with keys set to hostile
+    values, plausible variants (a number scaled by 0.5–2), unknown keys and sections,
+    sections dropped or replaced by a value, and then (a quarter of the time) bytes
+    overwritten anywhere (invalid UTF-8 or TOML). Exit 0 or 1 (a run),
+    or exit 2 with one line; never a traceback."""
+    import copy
+    from semidamp.cli import main
+    doc = copy.deepcopy(DOCS[base])
+    for op, where, value in edits:
+        sec, _, key = where.partition(".")
+        if op == "drop":
+            doc.pop(where, None)
+        elif op == "scalar":
+            doc[where] = value
+        elif op == "scale":
+            body = doc.get(sec)
+            if isinstance(body, dict) and isinstance(body.get(key), float):
+                body[key] *= value
+        else:
+            body = doc.setdefault(sec, {})
+            if isinstance(body, dict):
+                body[key] = value
+    data = _toml(doc).encode("utf-8")
+    if corrupt is not None:
+        at, junk, cut = corrupt
+        at %= len(data) + 1
+        data = data[:at] + junk + data[at + cut:]
+    path = tmp_path_factory.mktemp("scn") / "scenario.toml"
+    path.write_bytes(data)
+    capsys.readouterr()
+    code = main(["simulate", str(path), "--set", "sim.duration=0.01", "--json"])
+    out, err = capsys.readouterr()
+    event(f"exit {code}")
+    assert "Traceback" not in err
+    assert code in (0, 1, 2), (code, err)
+    if code == 2:
+        assert len(err.strip().splitlines()) == 1 and err.startswith("semidamp: error: "), err
+    else:
+        import json
+        assert isinstance(json.loads(out)["success"], bool)
+
+
+# ---------------------------------------------------------------- robot and twin adapters
+ROBOT_KEYS = sorted(f"robot.{f}" for f in SECTIONS["robot"].__dataclass_fields__)
+ROBOT_FLAGS = ["--axis", "--frame", "--surface", "--force-limit", "--speed-limit", "--workspace",
+               "--stale-periods", "--ramp-periods", "--change", "--duration"]
+TEXT_VALUES = st.one_of(st.sampled_from(["nan", "inf", "-inf", "1e308", "-1", "0", "1", "2", "0.5", "tool", "base",
+                                         "-z", "z", "0,0,1", "0,0,0", "1,2", "nan,0,1", "[0.0, 0.0, -1.0]",
+                                         "[1, 2]", "'tool'", "\"base\"", "0,0,0:1,1,1", "1:controller.kp2=20",
+                                         "true", "", "x=y", "1e-300"]),
+                        st.floats(allow_nan=True, allow_infinity=True).map(repr), st.text(max_size=10))
+
+
+#: Values the robot and loop keys take in normal use (drawn two times in three).
+PLAUSIBLE = {"robot.axis": ["[0.0, 0.0, -1.0]", "[0, 1, 0]", "[0.0, 0.6, -0.8]"], "robot.frame": ["base", "tool"],
+             "robot.surface": ["[0.0, 0.0, 0.0]", "[0.1, 0.0, -0.01]"], "robot.force_limit": ["40", "inf", "5"],
+             "robot.speed_limit": ["0.1", "inf", "1"], "robot.stale_periods": ["1", "3", "10"],
+             "robot.ramp_periods": ["1", "50"], "sim.duration": ["0.2", "2"], "actuator.delay": ["1", "3"],
+             "sensor.force_noise": ["0.5", "5"], "controller.period": ["0.01"],
+             "estimator.method": ["rls", "none", "lbfgs"], "actuator.accel_limit": ["0.25", "5"],
+             "actuator.lag": ["0.008", "0"], "plant.mass": ["1", "0.2"]}
+
+
+def _setting(keys):
+    return st.sampled_from(keys).flatmap(
+        lambda k: st.tuples(st.just(k), st.one_of(st.sampled_from(PLAUSIBLE[k]), st.sampled_from(PLAUSIBLE[k]),
+                                                  TEXT_VALUES)))
+
+
+def _run_cli(argv, capsys):
+    from semidamp.cli import main
+    capsys.readouterr()
+    try:
+        code = main(argv)
+    except SystemExit as exc:                # argparse: a flag without its value
+        code = exc.code
+    _, err = capsys.readouterr()
+    event(f"exit {code}")
+    assert "Traceback" not in err
+    assert code in (0, 1, 2, 3), (code, err)
+    if code == 2 and err.startswith("semidamp: error: "):
+        assert len(err.strip().splitlines()) == 1, err
+    return code
+
+
+@profile(300, deadline_ms=3000)
+@given(sets=st.lists(_setting(ROBOT_KEYS + ["sim.duration", "actuator.delay", "sensor.force_noise",
+                                            "controller.period", "estimator.method"]), max_size=3),
+       flags=st.lists(st.tuples(st.sampled_from(ROBOT_FLAGS), TEXT_VALUES), max_size=1))
+def test_run_on_the_simulated_robot_with_any_robot_settings(sets, flags, capsys):
+    """``semidamp run --robot sim --fast`` with fuzzed ``robot.*`` keys, a few loop keys and
+    the robot flags: a summary (exit 0, or 1/3 for a stop or a refusal), or one line
+    and exit 2. 0.4 s of robot time: the approach and the touch."""
+    argv = ["run", "ur10-balloon-semiactive", "--robot", "sim", "--fast", "--json", "--quiet", "--duration", "0.4"]
+    for k, v in sets:
+        argv += ["--set", f"{k}={v}"]
+    for f, v in flags:
+        argv += [f, v]
+    _run_cli(argv, capsys)
+
+
+@profile(150, deadline_ms=3000)
+@given(sets=st.lists(_setting(ROBOT_KEYS + ["actuator.accel_limit", "actuator.lag", "plant.mass"]), max_size=3),
+       flags=st.lists(st.tuples(st.sampled_from(ROBOT_FLAGS[:5]), TEXT_VALUES), max_size=1))
+def test_run_on_the_mujoco_twin_with_any_robot_settings(sets, flags, capsys):
+    """The same on the MuJoCo UR10 twin (``--robot mujoco --fast``), 0.05 s."""
+    pytest.importorskip("mujoco")
+    argv = ["run", "ur10-balloon-semiactive", "--robot", "mujoco", "--fast", "--json", "--quiet", "--duration", "0.05"]
+    for k, v in sets:
+        argv += ["--set", f"{k}={v}"]
+    for f, v in flags:
+        argv += [f, v]
+    _run_cli(argv, capsys)

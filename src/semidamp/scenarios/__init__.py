@@ -90,7 +90,10 @@ def _apply_overrides(data: dict[str, Any], overrides: Mapping[str, Any] | Iterab
         cls = SECTIONS.get(section)
         if cls is None or not name or name not in {f.name for f in fields(cls)}:
             raise ParameterError(key, value, "unknown configuration key")
-        data.setdefault(section, {})[name] = value
+        table = data.setdefault(section, {})
+        if not isinstance(table, dict):              # a file that gives the section a value, not a table
+            raise ParameterError(section, table, "must be a table")
+        table[name] = value
 
 
 def scenario_from_dict(data: Mapping[str, Any], *, default_name: str = "custom") -> Scenario:
@@ -98,7 +101,10 @@ def scenario_from_dict(data: Mapping[str, Any], *, default_name: str = "custom")
 
     Unknown sections or keys raise :class:`~semidamp.params.ParameterError`.
     """
-    meta = dict(data.get("scenario", {}))
+    meta = data.get("scenario", {})
+    if not isinstance(meta, Mapping):
+        raise ParameterError("scenario", meta, "must be a table")
+    meta = dict(meta)
     kwargs: dict[str, Any] = {}
     for section, table in data.items():
         if section == "scenario":
