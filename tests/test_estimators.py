@@ -363,3 +363,16 @@ def test_k_min_is_validated_and_an_outside_prior_starts_on_the_bound():
         assert (e.estimate.k, e.estimate.b) == (50.0, 0.0) and e.active == (True, True)
         assert e.constraints == {"k_min": 50.0, "k_active": True, "b_active": True, "projected_updates": 0}
     assert K_MIN == sd.load_scenario("paper-fig8").estimator.k_min == 100.0   # one default, the schema's
+
+
+def test_the_sim_result_carries_the_constraint(learned):
+    """``extras["estimator_constraints"]``: never active on the paper's scenario; in the
+    realistic UR10 balloon run the 15 Hz force filter lags x, which reads as negative
+    damping, and the ls learner ends on its bound b̂ = 0 (it ended at −12.9 N·s/m)."""
+    r, _ = learned["ls"]
+    assert r.extras["estimator_constraints"] == {"k_min": 100.0, "k_active": False, "b_active": False,
+                                                 "projected_updates": 0}
+    real = sd.simulate(sd.load_scenario("ur10-balloon-semiactive-real"))
+    c = real.extras["estimator_constraints"]
+    assert c["k_min"] == 10.0 and c["b_active"] and c["projected_updates"] > 0 and real.est_b[-1] == 0.0
+    assert sd.simulate(sd.load_scenario("paper-fig4")).extras["estimator_constraints"] is None

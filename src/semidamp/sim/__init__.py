@@ -74,6 +74,7 @@ def simulate(scenario: Scenario, *, controller=None, estimator=None) -> SimResul
     res.set_estimates(learning.log, known=(scenario.environment.stiffness, scenario.environment.damping)
                       if est is None else None)
     res.extras["sensor_dropouts"] = sensors.dropouts
+    res.extras["estimator_constraints"] = getattr(est, "constraints", None)   # k_min, activity (None: no learner)
     bad = _first_nonfinite(res)
     if bad is not None:                          # a non-finite state or command is never a success:
         name, row = bad                          # the run ends before it, and says so
@@ -92,6 +93,7 @@ def simulate(scenario: Scenario, *, controller=None, estimator=None) -> SimResul
                           known=(scenario.environment.stiffness, scenario.environment.damping)
                           if est is None else None)
         res.extras["sensor_dropouts"] = sensors.dropouts
+        res.extras["estimator_constraints"] = getattr(est, "constraints", None)
     return res
 
 

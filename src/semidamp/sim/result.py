@@ -269,7 +269,9 @@ class SimResult:
         F_d [N] of the run.
     scenario : Scenario
     extras : dict
-        Other counters of the run, e.g. ``sensor_dropouts`` (dropped samples per channel).
+        Other counters of the run, e.g. ``sensor_dropouts`` (dropped samples per channel)
+        and ``estimator_constraints`` (the learner's bounds and their activity,
+        :attr:`~semidamp.estimation.base.EstimatorBase.constraints`; None without one).
     """
 
     t: np.ndarray
