@@ -155,19 +155,26 @@ def test_fast_force_bias_drift_drives_the_speed_mode_learner_to_its_floor(rate):
     assert sd.contact_metrics(res)["contact_losses"] > 0
 
 
+def _drifting_robot(rate):
+    scn = sd.load_scenario("ur10-balloon-semiactive", {"sim.duration": 2.0, "sensor.force_drift": rate})
+    robot = Frozen(scn)
+    with robot:
+        s = run(scn, robot, force_limit=40.0)
+    assert all(math.isfinite(c) for tw in robot.sent for c in tw)
+    return s
+
+
+@pytest.fixture(scope="module")
+def undrifted_robot():
+    return _drifting_robot(0.0)
+
+
 @pytest.mark.parametrize("rate", DRIFTS)
-def test_force_bias_drift_on_the_robot(rate):
+def test_force_bias_drift_on_the_robot(rate, undrifted_robot):
     """The robot runtime on the simulated robot, force limit 4·F_d: up to 1 N/s the run
     completes with the peak below the undrifted one plus |r|·duration; at 5 N/s the
     force limit stops it. Never a non-finite command."""
-    def go(r):
-        scn = sd.load_scenario("ur10-balloon-semiactive", {"sim.duration": 2.0, "sensor.force_drift": r})
-        robot = Frozen(scn)
-        with robot:
-            s = run(scn, robot, force_limit=40.0)
-        assert all(math.isfinite(c) for tw in robot.sent for c in tw)
-        return s
-    s, ref = go(rate), go(0.0)
+    s, ref = _drifting_robot(rate), undrifted_robot
     assert ref.stopped_by == "duration" and math.isfinite(s.max_force_N)
     if abs(rate) <= 1.0:
         assert s.stopped_by == "duration" and s.max_force_N <= ref.max_force_N + abs(rate) * 2.0

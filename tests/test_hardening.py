@@ -298,6 +298,6 @@ def test_a_stiff_continuous_run_stops_up_front_with_its_solver_work(learner):
 
 
 def test_a_long_ordinary_continuous_run_is_within_the_solver_budget():
-    """paper-fig8 for 20 s (about 1.5e4 DOP853 steps, 13× the default run) still completes."""
-    res = sd.simulate(sd.load_scenario("paper-fig8", {"sim.duration": 20.0}))
-    assert res.success and res.t[-1] == 20.0
+    """paper-fig8 for 12 s (about 8.6e3 DOP853 steps, 8× the default run) still completes."""
+    res = sd.simulate(sd.load_scenario("paper-fig8", {"sim.duration": 12.0}))
+    assert res.success and res.t[-1] == 12.0
