@@ -56,6 +56,17 @@ def test_every_learner_ends_near_the_whole_log_fit_or_warns(method):
     assert near or r["warnings"], (method, r["k"], fit["k"])
 
 
+@pytest.mark.parametrize("method", LEARNING_METHODS)
+def test_on_the_resting_bench_every_learner_is_near_the_fit_or_warns(method):
+    """The same check on the log that ends at rest (whole-log fit 1887 N/m): ls, the
+    cumulative BFGS and lbfgs end within 15 %; rls (forgetting 0.99: the rest segment
+    dominates) and the per-sample BFGS variants warn."""
+    r = estimate_log(resting_bench(), method, all_rows=True)
+    near = abs(r["k"] - r["fit"]["k"]) <= 0.15 * abs(r["fit"]["k"])
+    assert near or any("disagrees with the whole-log fit" in w for w in r["warnings"]), (method, r["k"])
+    assert near == (method in ("ls", "bfgs-cumulative", "lbfgs"))
+
+
 def test_unidentifiable_damping_is_warned_about():
     """ẋ = 0 everywhere carries no information about b; one row identifies nothing."""
     t = np.arange(200) * 1e-3
