@@ -1,4 +1,4 @@
-"""`semidamp bench-control` on a reduced grid: rows, tuning hook, goal line, winners, outputs."""
+"""`semidamp bench-control` on a reduced grid: rows, the tuner, goal line, winners, outputs."""
 
 import csv
 import json
@@ -8,7 +8,7 @@ import pytest
 from semidamp.bench import CONTESTANTS, QUICK_GRID, make_cases, run_suite, split_cases
 from semidamp.bench.goal import goal_met, references, winners
 from semidamp.bench.report import summary, write_all
-from semidamp.bench.tuning import SPACES, random_search, run_cost
+from semidamp.bench.tuning import SPACES, Dim, own_values, run_cost
 
 TINY = {"stiffness": (1e4,), "damping": (20.0,), "speed": (0.3,), "surface": ("known", "unknown")}
 
@@ -24,7 +24,7 @@ def test_the_grid_split_and_offsets_are_seeded_and_stated():
     assert make_cases(seed=1) != cases and make_cases() == cases
     tune, ev = split_cases(cases)
     assert len(tune) == round(0.25 * 60) + 3 * 30 and not {c.id for c in tune} & {c.id for c in ev}
-    assert split_cases(cases) == (tune, ev)
+    assert split_cases(cases) == (tune, ev) and split_cases(cases, seed=1) != (tune, ev)
     unknown = [c.offset for c in cases if c.surface == "unknown"]
     assert all(abs(o) <= 0.005 for o in unknown) and len(set(unknown)) == len(unknown)
     assert all(c.offset == 0 for c in cases if c.surface == "known")
@@ -40,8 +40,10 @@ def test_every_contestant_runs_every_case_with_tuned_parameters(tiny):
         assert r["peak_bound_N"] == pytest.approx(max(11.0, 1.05 * 20 * 0.3))
         assert set(json.loads(r["params"])) <= set(SPACES[r["contestant"]])
     assert len(tiny.reference_rows) == 2 * 2 * 2
-    for (name, loop), d in tiny.tuned.items():
-        assert len(d["history"]) == 2 and d["history"][0][0] == {}      # the defaults first, equal budget
+    for (name, loop), d in tiny.tuned.items():                          # the own values first, equal budget
+        start = {k: SPACES[name][k].value(SPACES[name][k].unit(v)) for k, v in own_values(name, loop).items()}
+        assert d.budget == 2 and len(d.history) == 2 and d.history[0][0] == start
+        assert d.params == min(d.history, key=lambda h: h[1])[0]
     assert sum(r["winner"] for r in rows) == 4                          # one per case
 
 
@@ -51,26 +53,41 @@ def test_the_suite_is_deterministic_and_independent_of_workers(tiny):
     assert strip(again.rows) == strip(tiny.rows)
 
 
-def test_a_tuner_plugs_in_through_the_hook():
-    calls = []
+def test_every_contestant_is_tuned_by_the_tuners_minimise_with_the_same_budget(monkeypatch):
+    import semidamp.sweeps.search as search
+    from semidamp.bench import run as run_mod
+    calls, runs = [], {}
+    real_minimise, real_rows = search.minimise, run_mod.run_rows
 
-    def tuner(space, objective, *, budget, seed, default):
-        calls.append((tuple(sorted(space)), budget))
-        costs = objective([default])
-        assert len(costs) == 1
-        return default, [(default, costs[0])]
-    res = run_suite({**TINY, "surface": ("known",)}, budget=3, loops=["speed-125Hz"], tuner=tuner,
-                    contestants=["paper", "fixed-damping"], reference_bf=(100.0,))
-    assert [c[1] for c in calls] == [3, 3] and res.settings["tuner"] == "tuner"
-    assert all(r["params"] == "{}" for r in res.rows)
+    def minimise(score, p, budget, rng, start=None, **kw):
+        calls.append((p, budget))
+        return real_minimise(score, p, budget, rng, start, **kw)
+
+    def run_rows(tasks, pool=None):
+        tasks = list(tasks)
+        for name, _, _ in tasks:
+            runs[name] = runs.get(name, 0) + 1
+        return real_rows(tasks, pool)
+    monkeypatch.setattr(search, "minimise", minimise)
+    monkeypatch.setattr(run_mod, "run_rows", run_rows)
+    grid = {**TINY, "surface": ("known",), "stiffness": (1e3, 1e4), "damping": (2.0, 20.0)}
+    res = run_suite(grid, budget=8, loops=["speed-125Hz"], contestants=["paper", "fixed-damping"],
+                    reference_bf=(100.0,))
+    assert sorted(calls) == [(2, 8), (4, 8)]                        # one search each, the same budget
+    assert res.settings["tuner"] == "semidamp.sweeps.search.minimise"
+    n_tune = res.settings["tuning_cases"]
+    for name in ("paper", "fixed-damping"):
+        scored = len(res.tuned[(name, "speed-125Hz")].history)
+        assert scored == 8                                          # 8 distinct candidates, each on every tuning case
+        assert runs[name] == scored * n_tune + 4 + (4 if name == "fixed-damping" else 0)   # + evaluation (+ ref)
 
 
-def test_random_search_is_seeded_and_keeps_the_best():
-    space = {"a": SPACES["fixed-damping"]["fixed_damping.bf"]}
-    best, hist = random_search(space, lambda cs: [abs(c.get("a", 500.0) - 30.0) for c in cs], budget=20, seed=4)
-    assert hist == random_search(space, lambda cs: [abs(c.get("a", 500.0) - 30.0) for c in cs], budget=20,
-                                 seed=4)[1]
-    assert best == min(hist, key=lambda h: h[1])[0] and hist[0][0] == {}
+def test_dims_map_the_unit_cube_onto_the_box():
+    log, lin, off = Dim(1.0, 1e4), Dim(0.0, 2.0, log=False), Dim(0.1, 1e5, zero_below=1.0)
+    assert log.value(0) == 1.0 and log.value(0.5) == pytest.approx(100.0) and log.value(1) == pytest.approx(1e4)
+    assert lin.value(0.25) == 0.5 and lin.unit(0.5) == 0.25 and log.unit(1e6) == 1.0 and log.unit(0.0) == 0.0
+    assert off.value(0.1) == 0.0 and off.value(off.unit(10.0)) == pytest.approx(10.0)
+    assert own_values("fixed-damping", "speed-125Hz") == {"fixed_damping.bf": 900.0, "fixed_damping.kp2": 10.0}
 
 
 def test_goal_line_reference_and_winner_rules():
@@ -92,7 +109,9 @@ def test_goal_line_reference_and_winner_rules():
 def test_outputs_and_the_json_summary(tiny, tmp_path):
     paths = write_all(tiny, tmp_path)
     text = paths["report"].read_text()
-    assert "## sampled-1kHz" in text and "random_search" in text and "Cases no controller meets" in text
+    assert "## sampled-1kHz" in text and "semidamp.sweeps.search.minimise" in text and "Cases no controller meets" in text
+    with open(paths["cases"]) as fh:
+        assert [r["case"] for r in csv.DictReader(fh)] == list(tiny.winners)
     if paths["results"].suffix == ".parquet":           # pandas and pyarrow installed (the sweep extra)
         import pandas as pd
         assert len(pd.read_parquet(paths["results"])) == len(tiny.rows)

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["Case", "LOOP_CLASSES", "CONTESTANTS", "GRID", "QUICK_GRID", "make_cases", "split_cases",
-           "case_overrides", "contestant_overrides", "START", "SETTLE_WINDOW", "UNKNOWN_OFFSET", "FORCE_DESIRED"]
+           "case_overrides", "contestant_overrides", "case_scenario", "START", "SETTLE_WINDOW", "UNKNOWN_OFFSET", "FORCE_DESIRED"]
 
 #: Where every case starts [m] (before the true surface) and the window after the nominal touch [s].
 START, SETTLE_WINDOW = -0.05, 1.5
@@ -178,3 +178,13 @@ def contestant_overrides(name: str, params: dict) -> dict:
     """The overrides of a contestant with its (tuned) parameters."""
     kind, extra = CONTESTANTS[name]
     return {"controller.kind": kind, "estimator.method": "none", **extra, **params}
+
+
+def case_scenario(case: Case, name: str, params: dict):
+    """The validated :class:`~semidamp.params.Scenario` of a contestant with ``params`` on a case."""
+    from ..scenarios import scenario_from_dict
+    tables: dict = {}
+    for key, value in {**case_overrides(case), **contestant_overrides(name, params)}.items():
+        section, _, k = key.partition(".")
+        tables.setdefault(section, {})[k] = value
+    return scenario_from_dict({"scenario": {"name": case.id}, **tables})

@@ -18,8 +18,8 @@ def add_parser(sub) -> None:
                                    "judge the goal line, write report.md, results and figures.")
     s.add_argument("--out", default="bench", metavar="DIR", help="output directory (default bench/)")
     s.add_argument("--quick", action="store_true", help="the reduced grid (under two minutes)")
-    s.add_argument("--budget", type=int, metavar="N", help="tuning candidates per controller and loop class "
-                                                           "(default 24, 4 with --quick)")
+    s.add_argument("--budget", type=int, metavar="N", help="distinct tuning candidates per controller and loop "
+                                                           "class, the same for all (default 24, 4 with --quick)")
     s.add_argument("--seed", type=int, default=0, help="seed of the split, the offsets, sensors and tuner")
     s.add_argument("--workers", type=int, metavar="N", help="processes (default: the machine's cores, at most 2)")
     s.add_argument("--loops", metavar="A,B", help="a subset of the loop classes")

@@ -1,5 +1,5 @@
 """The suite's outputs: ``report.md``, ``results.parquet`` (``.csv`` without pandas/pyarrow),
-the winner heat maps, and the JSON summary of ``--json``."""
+``cases.csv`` (one row per case), the winner heat maps, and the JSON summary of ``--json``."""
 
 from __future__ import annotations
 
@@ -10,9 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .goal import REFERENCE_BF
 
-__all__ = ["summary", "write_results", "write_figures", "write_report", "write_all", "COLUMNS"]
+__all__ = ["summary", "write_results", "write_cases", "write_figures", "write_report", "write_all", "COLUMNS"]
 
 #: Columns of the results table, in order.
 COLUMNS = ("contestant", "case", "loop", "stiffness", "damping", "speed", "surface", "offset_m", "split",
@@ -57,7 +56,8 @@ def summary(result) -> dict:
             "goal_line": {case: sorted(v) for case, v in met.items()},
             "no_controller_meets": sorted(c for c, v in met.items() if not v and split[c] == "evaluation"),
             "no_reference": sorted(c for c, v in result.references.items() if v is None),
-            "tuned": {f"{n}@{loop}": d["params"] for (n, loop), d in result.tuned.items()},
+            "tuned": {f"{n}@{loop}": {"params": d.params, "cost": d.cost, "candidates": len(d.history),
+                                      "budget": d.budget} for (n, loop), d in result.tuned.items()},
             "settings": result.settings}
 
 
@@ -261,8 +261,10 @@ def write_report(result, out: Path, *, results_path: Path, figures) -> Path:
     summ = summary(result)
     lines = ["# semidamp bench-control", "",
              f"{s['cases']} cases ({s['tuning_cases']} for tuning), {len(s['contestants'])} controllers, "
-             f"{len(result.rows) + len(result.reference_rows)} runs in {s['wall_s']:.0f} s on {s['workers']} "
-             f"worker(s). Results: `{results_path.name}`.", "",
+             f"{len(result.rows) + len(result.reference_rows) + s.get('tuning_runs', 0)} runs in "
+             f"{s['wall_s']:.0f} s on {s['workers']} worker process(es) (tuning {s.get('wall_tuning_s', 0):.0f} s, "
+             f"evaluation {s.get('wall_evaluation_s', 0):.0f} s, reference scan {s.get('wall_reference_s', 0):.0f} "
+             f"s). Results: `{results_path.name}`; one row per case: `cases.csv`.", "",
              "## How", "",
              f"- **Grid:** k_e ∈ {s['grid']['stiffness']} N/m, b_e ∈ {s['grid']['damping']} N·s/m, v_c ∈ "
              f"{s['grid']['speed']} m/s, surface ∈ {s['grid']['surface']}; loop classes "
@@ -270,23 +272,28 @@ def write_report(result, out: Path, *, results_path: Path, figures) -> Path:
              "starts 5 cm before the true surface at v_c and runs 1.5 s past the nominal touch; an unknown surface "
              "lies at a seeded offset in ±5 mm of the nominal one (`controller.surface = \"unknown\"`, detection "
              "by force); the continuous class has no unknown cases (detection counts samples).",
-             f"- **Tuning:** `semidamp tune` (issue 11) is not on this branch, so every controller, the paper's "
-             f"included, is tuned by the same stated tuner, `{s['tuner']}`: a seeded random search with an equal "
-             f"budget of {s['budget']} candidates (its defaults first) per controller and loop class, minimising the "
-             f"mean run cost over the tuning cases (a seeded {s['fraction']:.0%} of each loop class, seed "
-             f"{s['seed']}); then every case is run with the tuned values, and the tables count the evaluation "
-             "cases only. Run cost (`semidamp.bench.tuning.run_cost`): settling time [s] (2.5 s + "
-             "log1p(|F_end − F_d|/F_d) when it never settles) + 3·log1p(losses) + 3·log1p((peak/bound − 1)⁺); "
-             "102.5 for a failed run. `run_suite(..., tuner=...)` takes another tuner.",
+             f"- **Tuning:** every controller, the paper's included, is tuned by the tuner of `semidamp tune`, "
+             f"`{s['tuner']}` (a seeded Latin-hypercube start, then Nelder–Mead in the unit cube of the "
+             f"controller's search box, `semidamp.bench.tuning.SPACES`), starting from the controller's own values, "
+             f"with the same budget of {s['budget']} distinct candidates per controller and loop class, on the "
+             f"tuning cases (a seeded {s['fraction']:.0%} of each loop class, seed {s['seed']}: "
+             f"{s['tuning_cases']} of {s['cases']} cases, {s.get('tuning_runs', 0)} tuning runs). A candidate's "
+             "score is the mean run cost over its loop class's tuning cases (not the worst case: some cases no "
+             "controller can meet, and the worst case would tune for those alone; see `semidamp.bench.tuning`). "
+             "Then every case is run with the tuned values; the tables count the evaluation cases only. Run cost "
+             "(`semidamp.bench.tuning.run_cost`): settling time [s] (2.5 s + log1p(|F_end − F_d|/F_d) when it "
+             "never settles) + 3·log1p(losses) + 3·log1p((peak/bound − 1)⁺); 102.5 for a failed run.",
              "- **Goal line:** 0 losses, peak ≤ max(1.1·F_d, 1.05·b_e·v_c), settling (from first contact) ≤ ½ "
              f"of the best fixed-damping reference run meeting the same peak bound (b_f scanned over "
-             f"{[round(v, 3) for v in REFERENCE_BF]} N·s/m with the tuned k_p2); where no reference run meets the "
+             f"{[round(v, 3) for v in s['reference_bf']]} N·s/m with the tuned k_p2); where no reference run meets the "
              "bound the settling clause has no reference (cases listed below).",
              "- **Winner:** goal met first, then no failure, fewer losses, less peak excess, shorter settling.", "",
-             "## Tuned parameters", "", "| controller | loop class | parameters | tuning cost |", "|---|---|---|---|"]
+             "## Tuned parameters", "",
+             "| controller | loop class | parameters | mean tuning cost | candidates scored / budget |",
+             "|---|---|---|---|---|"]
     for (n, loop), d in result.tuned.items():
-        p = ", ".join(f"{k}={v:.4g}" for k, v in sorted(d["params"].items())) or "(defaults)"
-        lines.append(f"| {n} | {loop} | {p} | {d['cost']:.3g} |")
+        p = ", ".join(f"{k}={v:.4g}" for k, v in sorted(d.params.items())) or "(defaults)"
+        lines.append(f"| {n} | {loop} | {p} | {d.cost:.3g} | {len(d.history)} / {d.budget} |")
     lines += ["", "## Findings", ""] + [f"- {t}" for t in _findings(result)] + [""] + _paragraph(result)
     for loop in dict.fromkeys(r["loop"] for r in result.rows):
         lines += [f"## {loop}", "", *_loop_table(result, loop), ""]
@@ -305,12 +312,29 @@ def write_report(result, out: Path, *, results_path: Path, figures) -> Path:
     return path
 
 
+def write_cases(result, path: Path) -> Path:
+    """One row per case: its grid point, split, reference settling [s], winner and the
+    controllers that meet the goal line (``;``-separated)."""
+    met = summary(result)["goal_line"]
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["case", "loop", "stiffness", "damping", "speed", "surface", "split", "reference_settling_s",
+                    "winner", "goal_met_by"])
+        for c in dict.fromkeys(r["case"] for r in result.rows):
+            r = next(r for r in result.rows if r["case"] == c)
+            ref = result.references.get(c)
+            w.writerow([c, r["loop"], r["stiffness"], r["damping"], r["speed"], r["surface"], r["split"],
+                        "" if ref is None else f"{ref:.6g}", result.winners[c], ";".join(met[c])])
+    return path
+
+
 def write_all(result, out: Path) -> dict:
     """Every output into ``out`` (created); returns their paths."""
     out.mkdir(parents=True, exist_ok=True)
     res = write_results(result.rows, out / "results")
     ref = write_results(result.reference_rows, out / "reference")
+    cases = write_cases(result, out / "cases.csv")
     figs = write_figures(result, out)
     rep = write_report(result, out, results_path=res, figures=figs)
     (out / "summary.json").write_text(json.dumps(summary(result), indent=1, default=str))
-    return {"report": rep, "results": res, "reference": ref, "figures": figs}
+    return {"report": rep, "results": res, "reference": ref, "cases": cases, "figures": figs}

@@ -1,10 +1,10 @@
 """Running the suite: one run per (contestant, parameters, case), in parallel, into rows.
 
 :func:`run_suite` tunes every contestant per loop class on the tuning cases with the
-tuner it is given (:func:`~semidamp.bench.tuning.random_search` by default), evaluates
-every case with the tuned parameters, runs the fixed-damping reference scan of the goal
-line, and returns a :class:`SuiteResult`. Runs are deterministic (seeded sensors), so the
-rows do not depend on the number of workers.
+tuner of ``semidamp tune`` (:func:`~semidamp.bench.tuning.tune_contestant`, equal budget),
+evaluates every case with the tuned parameters, runs the fixed-damping reference scan of
+the goal line, and returns a :class:`SuiteResult`. Runs are deterministic (seeded
+sensors, seeded searches), so the rows do not depend on the number of workers.
 """
 
 from __future__ import annotations
@@ -19,9 +19,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .cases import CONTESTANTS, GRID, SETTLE_WINDOW, case_overrides, contestant_overrides, make_cases, split_cases
+from .cases import CONTESTANTS, GRID, case_scenario, make_cases, split_cases
 from .goal import REFERENCE_BF, goal_met, references, winners
-from .tuning import SPACES, random_search, run_cost, tuner_seed
+from .tuning import tune_contestant, tuner_seed
 
 __all__ = ["evaluate", "run_rows", "run_suite", "SuiteResult", "METRICS"]
 
@@ -40,17 +40,12 @@ def evaluate(task) -> dict:
     exception."""
     name, params, case = task
     from ..analysis import contact_metrics, stability
-    from ..scenarios import scenario_from_dict
     from ..sim import simulate
     row = {"contestant": name, "case": case.id, "loop": case.loop, "stiffness": case.stiffness,
            "damping": case.damping, "speed": case.speed, "surface": case.surface, "offset_m": case.offset,
            "floor_N": case.floor, "peak_bound_N": case.peak_bound, "params": json.dumps(params, sort_keys=True)}
-    tables: dict = {}
-    for key, value in {**case_overrides(case), **contestant_overrides(name, params)}.items():
-        section, _, k = key.partition(".")
-        tables.setdefault(section, {})[k] = value
     try:
-        scn = scenario_from_dict({"scenario": {"name": case.id}, **tables})
+        scn = case_scenario(case, name, params)
         with warnings.catch_warnings(), np.errstate(all="ignore"):   # diverging runs overflow: they are data
             warnings.simplefilter("ignore", RuntimeWarning)
             res = simulate(scn)
@@ -88,7 +83,7 @@ class SuiteResult:
     reference_rows : list of dict
         The fixed-damping reference scan (``contestant`` ``fixed-damping-ref``).
     tuned : dict
-        (contestant, loop) → {"params", "cost", "history"}.
+        (contestant, loop) → :class:`~semidamp.bench.tuning.Tuned`.
     winners : dict
         Case id → winner.
     references : dict
@@ -111,7 +106,7 @@ def _say(progress, text):
 
 
 def run_suite(grid=None, *, budget: int = 24, seed: int = 0, fraction: float = 0.25, workers: int = 1,
-              tuner=random_search, loops=None, contestants=None, reference_bf=REFERENCE_BF,
+              loops=None, contestants=None, reference_bf=REFERENCE_BF,
               progress: bool = False) -> SuiteResult:
     """Tune, evaluate and judge every contestant on every case (see the module).
 
@@ -120,15 +115,13 @@ def run_suite(grid=None, *, budget: int = 24, seed: int = 0, fraction: float = 0
     grid : dict, optional
         :data:`~semidamp.bench.cases.GRID` by default.
     budget : int
-        Candidates per contestant and loop class (the same for all).
+        Distinct candidates per contestant and loop class (the same for all).
     seed : int
         Seeds the split, the unknown surfaces, the sensors and the tuner.
     fraction : float
         Share of each loop class's cases used for tuning.
     workers : int
         Processes.
-    tuner : callable
-        ``tuner(space, objective, *, budget, seed, default) -> (best, history)``.
     loops, contestants : iterable of str, optional
         Subsets (default all).
     reference_bf : sequence of float
@@ -147,23 +140,21 @@ def run_suite(grid=None, *, budget: int = 24, seed: int = 0, fraction: float = 0
     try:
         def tune(name, loop):
             tc = [c for c in tune_cases if c.loop == loop]
-
-            def objective(cands):
-                rows = run_rows([(name, p, c) for p in cands for c in tc], pool)
-                n = len(tc)
-                return [sum(run_cost(r, SETTLE_WINDOW) for r in rows[i * n:(i + 1) * n]) / n for i in range(len(cands))]
-            best, hist = tuner(SPACES[name], objective, budget=budget, seed=tuner_seed(seed, name, loop), default={})
-            _say(progress, f"tuned {name} for {loop} on {len(tc)} cases, {len(hist)} candidates "
-                           f"(cost {min(c for _, c in hist):.3g})")
-            return {"params": best, "cost": min(c for _, c in hist), "history": hist}
+            d = tune_contestant(name, loop, tc, lambda tasks: run_rows(tasks, pool), budget=budget,
+                                seed=tuner_seed(seed, name, loop))
+            _say(progress, f"tuned {name} for {loop} on {len(tc)} cases, {len(d.history)} candidates "
+                           f"(cost {d.cost:.3g})")
+            return d
         # every (contestant, loop) search at once, so the workers stay busy; each is seeded alone
         pairs = [(n, loop) for loop in loop_names for n in names]
         with ThreadPoolExecutor(max_workers=len(pairs)) as threads:
             for pair, d in zip(pairs, threads.map(lambda p: tune(*p), pairs)):
                 out.tuned[pair] = d
-        out.rows = run_rows([(n, out.tuned[(n, c.loop)]["params"], c) for c in cases for n in names], pool)
+        t_tuned = time.perf_counter()
+        out.rows = run_rows([(n, out.tuned[(n, c.loop)].params, c) for c in cases for n in names], pool)
+        t_evaluated = time.perf_counter()
         _say(progress, f"evaluated {len(out.rows)} runs")
-        kp2 = {loop: out.tuned[("fixed-damping", loop)]["params"].get("fixed_damping.kp2")
+        kp2 = {loop: out.tuned[("fixed-damping", loop)].params.get("fixed_damping.kp2")
                for loop in loop_names} if "fixed-damping" in names else {}
         ref_tasks = []
         for c in cases:
@@ -171,6 +162,7 @@ def run_suite(grid=None, *, budget: int = 24, seed: int = 0, fraction: float = 0
             ref_tasks += [("fixed-damping", {**base, "fixed_damping.bf": bf}, c) for bf in reference_bf]
         out.reference_rows = run_rows(ref_tasks, pool)
         _say(progress, f"ran the fixed-damping reference scan ({len(out.reference_rows)} runs)")
+        t_done = time.perf_counter()
     finally:
         if pool is not None:
             pool.shutdown()
@@ -187,8 +179,12 @@ def run_suite(grid=None, *, budget: int = 24, seed: int = 0, fraction: float = 0
         r["winner"] = out.winners[r["case"]] == r["contestant"]
     out.settings = {"grid": {k: list(v) for k, v in (GRID if grid is None else grid).items()},
                     "budget": budget, "seed": seed, "fraction": fraction, "workers": workers,
-                    "tuner": getattr(tuner, "__name__", repr(tuner)), "contestants": names,
+                    "tuner": "semidamp.sweeps.search.minimise", "score": "mean run_cost over the tuning cases",
+                    "contestants": names,
                     "reference_bf": list(reference_bf), "cases": len(cases), "tuning_cases": len(tune_cases),
-                    "wall_s": time.perf_counter() - t0}
+                    "tuning_runs": sum(len(d.history) * sum(c.loop == loop for c in tune_cases)
+                                       for (_, loop), d in out.tuned.items()),
+                    "wall_s": time.perf_counter() - t0, "wall_tuning_s": t_tuned - t0,
+                    "wall_evaluation_s": t_evaluated - t_tuned, "wall_reference_s": t_done - t_evaluated}
     return out
 
