@@ -189,9 +189,13 @@ def _findings(result) -> list[str]:
     return out
 
 
-def _beats(a, b) -> bool:
+def _order(r) -> tuple:
     from .goal import score
-    return score(a) < score(b)
+    return score(r)
+
+
+def _beats(a, b) -> bool:
+    return _order(a) < _order(b)
 
 
 def _paragraph(result) -> list[str]:
@@ -205,27 +209,38 @@ def _paragraph(result) -> list[str]:
     cases: dict = {}
     for r in ev:
         cases.setdefault(r["case"], {})[r["contestant"]] = r
-    per_loop, per_k = {}, {}
+    per_loop, per_k, won_rows, lost_rows = {}, {}, [], []
     for c, d in cases.items():
         loop = d["paper"]["loop"]
-        won = _beats(d["paper"], d["fixed-damping"]) or ("paper-learning" in d and
-                                                         _beats(d["paper-learning"], d["fixed-damping"]))
+        best = min((d[n] for n in ("paper", "paper-learning") if n in d), key=lambda r: _order(r))
+        won = _beats(best, d["fixed-damping"])
+        (won_rows if won else lost_rows).append((best, d["fixed-damping"]))
         a = per_loop.setdefault(loop, [0, 0])
         a[0], a[1] = a[0] + won, a[1] + 1
         b = per_k.setdefault(d["paper"]["stiffness"], [0, 0])
         b[0], b[1] = b[0] + won, b[1] + 1
     best_k = [k for k, (w, n) in sorted(per_k.items()) if n and w / n >= 0.5]
     worst_k = [k for k, (w, n) in sorted(per_k.items()) if n and w / n < 0.25]
-    text = ("Against fixed damping tuned alike, the paper's semi-active controller (with the true k_e or "
-            "learned) does better, by the winner's ordering, in " +
+    text = ("Against fixed damping tuned alike, the paper's semi-active controller (the better of: with the true "
+            "k_e, learned) does better, by the winner's ordering, in " +
             ", ".join(f"{w}/{n} {loop} cases" for loop, (w, n) in per_loop.items()) + ". " +
             (f"It does so in at least half the cases at k_e = {', '.join(f'{k:g}' for k in best_k)} N/m"
              if best_k else "At no k_e does it do so in half the cases") +
             (f", and in under a quarter at k_e = {', '.join(f'{k:g}' for k in worst_k)} N/m. " if worst_k else ". "))
-    text += ("Why: b_v = λ|x − x_fd| is largest at the touch and vanishes at x_fd, so one set of gains can brake "
-             "the impact and still leave only the small b_f near x_fd, where one fixed b_f must trade the peak "
-             "against the settling time; that needs x_fd (k_e and the surface) and a loop fast enough to act "
-             "during the impact. ")
+
+    def medians(pairs):
+        return [_fmt(_median([p[i][k] for p in pairs])) for k in ("peak_over_floor", "settling_time_s")
+                for i in (0, 1)]
+    for label, pairs in (("Where it does better", won_rows), ("Where it does not", lost_rows)):
+        if pairs:
+            pw, pf, sw, sf = medians(pairs)
+            goal = sum(bool(p[0]["goal"]) for p in pairs)
+            text += (f"{label} ({len(pairs)} cases), its median peak/floor is {pw} against {pf} for fixed damping, "
+                     f"its median settling {sw} s against {sf} s, and it meets the goal line in {goal}. ")
+    text += ("The mechanism the law offers (eq. 9): b_v = λ|x − x_fd| is largest at the touch and vanishes at "
+             "x_fd, so one set of gains can brake the impact and leave only b_f near x_fd, where one fixed b_f "
+             "trades the peak against the settling time; it needs x_fd (k_e and the surface) and a loop fast "
+             "enough to act during the impact. ")
     real = [d for d in cases.values() if d["paper"]["loop"] == "speed-100Hz-real" and d["paper"]["speed"] >= 0.3]
     if real:
         best = [min(r["peak_over_floor"] for r in d.values() if r["peak_over_floor"] is not None) for d in real

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import multiprocessing
 import sys
 import time
 import warnings
@@ -136,7 +137,10 @@ def run_suite(grid=None, *, budget: int = 24, seed: int = 0, fraction: float = 0
     tune_cases, _ = split_cases(cases, fraction, seed=seed)
     tuning_ids = {c.id for c in tune_cases}
     out = SuiteResult()
-    pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
+    # spawned, not forked: the searches run in threads, and a fork while another thread holds a
+    # lock (an import, the executor's own) leaves a worker deadlocked
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) \
+        if workers > 1 else None
     try:
         def tune(name, loop):
             tc = [c for c in tune_cases if c.loop == loop]
