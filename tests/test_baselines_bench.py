@@ -44,7 +44,8 @@ def test_every_contestant_runs_every_case_with_tuned_parameters(tiny):
         start = {k: SPACES[name][k].value(SPACES[name][k].unit(v)) for k, v in own_values(name, loop).items()}
         assert d.budget == 2 and len(d.history) == 2 and d.history[0][0] == start
         assert d.params == min(d.history, key=lambda h: h[1])[0]
-    assert sum(r["winner"] for r in rows) == 4                          # one per case
+    ties = sum(w.startswith("tie: ") for w in tiny.winners.values())
+    assert sum(r["winner"] for r in rows) + ties == 4 == len(tiny.winners)     # one per case, or a tie
 
 
 def test_the_suite_is_deterministic_and_independent_of_workers(tiny):
@@ -103,6 +104,8 @@ def test_goal_line_reference_and_winner_rules():
     for r in (fast, slow):
         r["goal"] = goal_met(r, 0.2)
     assert winners([slow, fast], ["fixed-damping", "paper"]) == {"c": "paper"}
+    twin = {**fast, "contestant": "fixed-damping"}
+    assert winners([fast, twin], ["fixed-damping", "paper"]) == {"c": "tie: fixed-damping+paper"}
     assert run_cost(fast) < run_cost(slow) < run_cost({**slow, "contact_losses": 2}) < run_cost({"success": False})
 
 
@@ -122,7 +125,8 @@ def test_outputs_and_the_json_summary(tiny, tmp_path):
     s = summary(tiny)
     assert set(s["loops"]) == {"sampled-1kHz", "speed-125Hz"}
     for loop, d in s["loops"].items():
-        assert sum(v["won"] for v in d.values()) == sum(v["cases"] for v in d.values()) / len(CONTESTANTS)
+        per = d.pop("tie")["cases"] + sum(v["won"] for v in d.values())
+        assert per == sum(v["cases"] for v in d.values()) / len(CONTESTANTS)
     json.dumps(s, default=str)
 
 
@@ -134,3 +138,6 @@ def test_the_cli_runs_a_reduced_grid_and_rejects_bad_input_in_one_line(tmp_path,
     assert list(out["loops"]) == ["speed-125Hz"] and (tmp_path / "b" / "report.md").is_file()
     assert main(["bench-control", "--loops", "nope", "--out", str(tmp_path / "c")]) == 2
     assert "--loops='nope'" in capsys.readouterr().err
+    assert main(["bench-control", "--axis", "stiffness=-1", "--out", str(tmp_path / "c")]) == 2
+    assert "--axis='stiffness=-1'" in capsys.readouterr().err
+    assert main(["bench-control", "--axis", "mass=1", "--out", str(tmp_path / "c")]) == 2

@@ -6,6 +6,7 @@ Exit codes: 0 when the suite ran (whatever the verdicts), 2 for bad arguments.
 from __future__ import annotations
 
 import json
+import math
 import os
 
 __all__ = ["add_parser", "cmd_bench_control"]
@@ -23,6 +24,9 @@ def add_parser(sub) -> None:
     s.add_argument("--seed", type=int, default=0, help="seed of the split, the offsets, sensors and tuner")
     s.add_argument("--workers", type=int, metavar="N", help="processes (default: the machine's cores, at most 2)")
     s.add_argument("--loops", metavar="A,B", help="a subset of the loop classes")
+    s.add_argument("--axis", action="append", default=[], metavar="NAME=V,V",
+                   help="replace one axis of the grid (stiffness, damping, speed, surface), e.g. "
+                        "stiffness=1e2,1e3; repeatable")
     s.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     s.add_argument("--quiet", action="store_true", help="no progress lines")
     s.set_defaults(func=cmd_bench_control)
@@ -52,8 +56,25 @@ def cmd_bench_control(args) -> int:
         bad = [v for v in loops if v not in LOOP_CLASSES]
         if bad or not loops:
             raise UsageError(f"--loops={args.loops!r}: must be among {', '.join(LOOP_CLASSES)}")
+    grid = dict(QUICK_GRID if args.quick else GRID)
+    for text in args.axis:
+        name, _, values = text.partition("=")
+        vals = [v.strip() for v in values.split(",") if v.strip()]
+        if name not in grid or not vals:
+            raise UsageError(f"--axis={text!r}: must be NAME=V,V with NAME among {', '.join(grid)}")
+        if name == "surface":
+            if set(vals) - {"known", "unknown"}:
+                raise UsageError(f"--axis={text!r}: surface values must be known or unknown")
+            grid[name] = tuple(vals)
+        else:
+            try:
+                grid[name] = tuple(float(v) for v in vals)
+            except ValueError:
+                raise UsageError(f"--axis={text!r}: values must be numbers") from None
+            if not all(math.isfinite(v) and (v >= 0 if name == "damping" else v > 0) for v in grid[name]):
+                raise UsageError(f"--axis={text!r}: values must be finite and > 0 (damping: >= 0)")
     ref = REFERENCE_BF[::2] if args.quick else REFERENCE_BF
-    result = run_suite(QUICK_GRID if args.quick else GRID, budget=budget, seed=args.seed, workers=workers,
+    result = run_suite(grid, budget=budget, seed=args.seed, workers=workers,
                        loops=loops, reference_bf=ref, progress=not (args.quiet or args.json))
     paths = write_all(result, out)
     if args.json:
@@ -62,5 +83,5 @@ def cmd_bench_control(args) -> int:
         print(f"wrote {paths['report']}, {paths['results']} and {len(paths['figures'])} figure(s)")
         for loop, d in summary(result)["loops"].items():
             print(f"  {loop}: " + ", ".join(f"{n} won {v['won']}/{v['cases']} (goal {v['goal_met']})"
-                                            for n, v in d.items()))
+                                            for n, v in d.items() if n != "tie") + f"; ties {d['tie']['cases']}")
     return 0

@@ -9,9 +9,12 @@ settling clause has no reference; such cases are listed (``reference`` None) and
 clause is then taken as met by any run that settles.
 
 Winner of a case: the lowest (goal not met, run failed, losses, peak over the bound,
-settling time) — a controller that meets the goal beats one that does not, then fewer
-losses, a lower peak excess and a shorter settling decide; ties go to the name first in
-:data:`~semidamp.bench.cases.CONTESTANTS`.
+settling time, RMS force error) — a controller that meets the goal beats one that does
+not, then fewer losses, a lower peak excess and a shorter settling decide; where no run
+settles (e.g. k_e = 1e2 N/m at 0.03 m/s, whose force cannot reach F_d in the window) the
+RMS force error [N] decides. Runs equal in all of these (e.g. every controller of the
+``-real`` class riding the 0.25 m/s² acceleration limit the same way) are a tie, written
+``tie: a+b+…`` (in :data:`~semidamp.bench.cases.CONTESTANTS` order), and no one wins the case.
 """
 
 from __future__ import annotations
@@ -56,15 +59,20 @@ def score(row) -> tuple:
     failed = not row.get("success") or row.get("first_contact_s") is None
     peak = row.get("peak_force_N")
     over = max(0.0, peak / row["peak_bound_N"] - 1.0) if peak is not None and math.isfinite(peak) else math.inf
-    settle = row.get("settling_time_s")
+    settle, rms = row.get("settling_time_s"), row.get("rms_force_error_N")
     return (not row.get("goal"), failed, row.get("contact_losses") or 0, round(over, 6),
-            math.inf if settle is None else settle)
+            math.inf if settle is None else settle, math.inf if rms is None or not math.isfinite(rms) else rms)
 
 
 def winners(rows, order) -> dict[str, str]:
-    """Case id → the winning contestant (see the module)."""
+    """Case id → the winning contestant, or ``tie: a+b`` (see the module)."""
     by_case: dict[str, list] = {}
     for r in rows:
         by_case.setdefault(r["case"], []).append(r)
     rank = {n: i for i, n in enumerate(order)}
-    return {case: min(rs, key=lambda r: (score(r), rank[r["contestant"]]))["contestant"] for case, rs in by_case.items()}
+    out = {}
+    for case, rs in by_case.items():
+        best = min(score(r) for r in rs)
+        top = sorted((r["contestant"] for r in rs if score(r) == best), key=rank.__getitem__)
+        out[case] = top[0] if len(top) == 1 else "tie: " + "+".join(top)
+    return out

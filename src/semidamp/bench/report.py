@@ -46,6 +46,7 @@ def summary(result) -> dict:
         loops[loop] = {n: {"cases": sum(r["contestant"] == n for r in mine),
                            "won": sum(r["contestant"] == n and r["winner"] for r in mine),
                            "goal_met": sum(r["contestant"] == n and r["goal"] for r in mine)} for n in names}
+        loops[loop]["tie"] = {"cases": len({r["case"] for r in mine if result.winners[r["case"]].startswith("tie")})}
     met: dict[str, list] = {}
     for r in result.rows:
         met.setdefault(r["case"], [])
@@ -89,10 +90,11 @@ def write_figures(result, out: Path) -> list[Path]:
     names = result.settings["contestants"]
     grid = result.settings["grid"]
     ks, bs, vs = grid["stiffness"], grid["damping"], grid["speed"]
-    colors = ["#1b9e77", "#66a61e", "#d95f02", "#7570b3", "#e7298a", "#e6ab02", "#a6761d"][:len(names)]
+    colors = ["#1b9e77", "#66a61e", "#d95f02", "#7570b3", "#e7298a", "#e6ab02", "#a6761d"][:len(names)] + ["#bbbbbb"]
+    labels = list(names) + ["tie"]
     cmap = ListedColormap(colors)
     paths = []
-    by = {(r["loop"], r["stiffness"], r["damping"], r["speed"], r["surface"]): r for r in result.rows if r["winner"]}
+    by = {(r["loop"], r["stiffness"], r["damping"], r["speed"], r["surface"]): r for r in result.rows}
     for loop in dict.fromkeys(r["loop"] for r in result.rows):
         surfaces = [s for s in grid["surface"] if any((loop, k, b, v, s) in by for k in ks for b in bs for v in vs)]
         fig, axes = plt.subplots(len(vs), len(surfaces), figsize=(3.2 * len(surfaces) + 1.6, 2.6 * len(vs)),
@@ -105,10 +107,11 @@ def write_figures(result, out: Path) -> list[Path]:
                     for b_i, b in enumerate(bs):
                         r = by.get((loop, k, b, v, s))
                         if r is not None:
-                            img[b_i, a] = names.index(r["contestant"])
+                            w = result.winners[r["case"]]
+                            img[b_i, a] = len(names) if w.startswith("tie") else names.index(w)
                             if r["split"] == "tuning":
                                 ax.plot(a, b_i, "k.", ms=4)
-                ax.imshow(img, cmap=cmap, vmin=-0.5, vmax=len(names) - 0.5, origin="lower", aspect="auto")
+                ax.imshow(img, cmap=cmap, vmin=-0.5, vmax=len(names) + 0.5, origin="lower", aspect="auto")
                 ax.set_xticks(range(len(ks)), [f"{k:.0e}" for k in ks], fontsize=7)
                 ax.set_yticks(range(len(bs)), [f"{b:g}" for b in bs], fontsize=7)
                 ax.set_title(f"v_c = {v:g} m/s, surface {s}", fontsize=8)
@@ -117,7 +120,7 @@ def write_figures(result, out: Path) -> list[Path]:
                 if j == 0:
                     ax.set_ylabel("b_e [N·s/m]", fontsize=8)
         handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in colors]
-        fig.legend(handles, names, loc="center right", fontsize=7)
+        fig.legend(handles, labels, loc="center right", fontsize=7)
         fig.suptitle(f"winner per case, {loop} (dot: tuning case)", fontsize=9)
         fig.tight_layout(rect=(0, 0, 0.8, 0.95))
         p = out / f"winners-{loop}.png"
@@ -173,8 +176,10 @@ def _findings(result) -> list[str]:
         goal = {n: sum(r["goal"] for r in rs) for n, rs in by.items()}
         won = {n: sum(r["winner"] for r in rs) for n, rs in by.items()}
         n_cases = len({r["case"] for r in mine})
+        ties = len({r["case"] for r in mine if result.winners[r["case"]].startswith("tie")})
         best = max(won, key=lambda n: (won[n], goal[n]))
-        sent = (f"**{loop}** ({n_cases} evaluation cases): most cases won by {best} ({won[best]}); goal met by "
+        sent = (f"**{loop}** ({n_cases} evaluation cases, {ties} of them tied: equal runs): most cases won by "
+                f"{best} ({won[best]}); goal met by "
                 + ", ".join(f"{n} {goal[n]}" for n in by) + ".")
         for a, b in (("paper", "fixed-damping"), ("paper-learning", "fixed-damping")):
             if a in by and b in by:
@@ -302,7 +307,8 @@ def write_report(result, out: Path, *, results_path: Path, figures) -> Path:
              f"of the best fixed-damping reference run meeting the same peak bound (b_f scanned over "
              f"{[round(v, 3) for v in s['reference_bf']]} N·s/m with the tuned k_p2); where no reference run meets the "
              "bound the settling clause has no reference (cases listed below).",
-             "- **Winner:** goal met first, then no failure, fewer losses, less peak excess, shorter settling.", "",
+             "- **Winner:** goal met first, then no failure, fewer losses, less peak excess, shorter settling, "
+             "lower RMS force error (which decides where no run settles).", "",
              "## Tuned parameters", "",
              "| controller | loop class | parameters | mean tuning cost | candidates scored / budget |",
              "|---|---|---|---|---|"]
