@@ -1,5 +1,5 @@
 """The suite's outputs: ``report.md``, ``results.parquet`` (``.csv`` without pandas/pyarrow),
-the winner heat maps, and the JSON summary of ``--json``."""
+``cases.csv`` (one row per case), the winner heat maps, and the JSON summary of ``--json``."""
 
 from __future__ import annotations
 
@@ -10,9 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .goal import REFERENCE_BF
 
-__all__ = ["summary", "write_results", "write_figures", "write_report", "write_all", "COLUMNS"]
+__all__ = ["summary", "write_results", "write_cases", "write_figures", "write_report", "write_all", "COLUMNS"]
 
 #: Columns of the results table, in order.
 COLUMNS = ("contestant", "case", "loop", "stiffness", "damping", "speed", "surface", "offset_m", "split",
@@ -47,6 +46,7 @@ def summary(result) -> dict:
         loops[loop] = {n: {"cases": sum(r["contestant"] == n for r in mine),
                            "won": sum(r["contestant"] == n and r["winner"] for r in mine),
                            "goal_met": sum(r["contestant"] == n and r["goal"] for r in mine)} for n in names}
+        loops[loop]["tie"] = {"cases": len({r["case"] for r in mine if result.winners[r["case"]].startswith("tie")})}
     met: dict[str, list] = {}
     for r in result.rows:
         met.setdefault(r["case"], [])
@@ -57,7 +57,8 @@ def summary(result) -> dict:
             "goal_line": {case: sorted(v) for case, v in met.items()},
             "no_controller_meets": sorted(c for c, v in met.items() if not v and split[c] == "evaluation"),
             "no_reference": sorted(c for c, v in result.references.items() if v is None),
-            "tuned": {f"{n}@{loop}": d["params"] for (n, loop), d in result.tuned.items()},
+            "tuned": {f"{n}@{loop}": {"params": d.params, "cost": d.cost, "candidates": len(d.history),
+                                      "budget": d.budget} for (n, loop), d in result.tuned.items()},
             "settings": result.settings}
 
 
@@ -89,10 +90,11 @@ def write_figures(result, out: Path) -> list[Path]:
     names = result.settings["contestants"]
     grid = result.settings["grid"]
     ks, bs, vs = grid["stiffness"], grid["damping"], grid["speed"]
-    colors = ["#1b9e77", "#66a61e", "#d95f02", "#7570b3", "#e7298a", "#e6ab02", "#a6761d"][:len(names)]
+    colors = ["#1b9e77", "#66a61e", "#d95f02", "#7570b3", "#e7298a", "#e6ab02", "#a6761d"][:len(names)] + ["#bbbbbb"]
+    labels = list(names) + ["tie"]
     cmap = ListedColormap(colors)
     paths = []
-    by = {(r["loop"], r["stiffness"], r["damping"], r["speed"], r["surface"]): r for r in result.rows if r["winner"]}
+    by = {(r["loop"], r["stiffness"], r["damping"], r["speed"], r["surface"]): r for r in result.rows}
     for loop in dict.fromkeys(r["loop"] for r in result.rows):
         surfaces = [s for s in grid["surface"] if any((loop, k, b, v, s) in by for k in ks for b in bs for v in vs)]
         fig, axes = plt.subplots(len(vs), len(surfaces), figsize=(3.2 * len(surfaces) + 1.6, 2.6 * len(vs)),
@@ -105,10 +107,11 @@ def write_figures(result, out: Path) -> list[Path]:
                     for b_i, b in enumerate(bs):
                         r = by.get((loop, k, b, v, s))
                         if r is not None:
-                            img[b_i, a] = names.index(r["contestant"])
+                            w = result.winners[r["case"]]
+                            img[b_i, a] = len(names) if w.startswith("tie") else names.index(w)
                             if r["split"] == "tuning":
                                 ax.plot(a, b_i, "k.", ms=4)
-                ax.imshow(img, cmap=cmap, vmin=-0.5, vmax=len(names) - 0.5, origin="lower", aspect="auto")
+                ax.imshow(img, cmap=cmap, vmin=-0.5, vmax=len(names) + 0.5, origin="lower", aspect="auto")
                 ax.set_xticks(range(len(ks)), [f"{k:.0e}" for k in ks], fontsize=7)
                 ax.set_yticks(range(len(bs)), [f"{b:g}" for b in bs], fontsize=7)
                 ax.set_title(f"v_c = {v:g} m/s, surface {s}", fontsize=8)
@@ -117,7 +120,7 @@ def write_figures(result, out: Path) -> list[Path]:
                 if j == 0:
                     ax.set_ylabel("b_e [N·s/m]", fontsize=8)
         handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in colors]
-        fig.legend(handles, names, loc="center right", fontsize=7)
+        fig.legend(handles, labels, loc="center right", fontsize=7)
         fig.suptitle(f"winner per case, {loop} (dot: tuning case)", fontsize=9)
         fig.tight_layout(rect=(0, 0, 0.8, 0.95))
         p = out / f"winners-{loop}.png"
@@ -173,8 +176,10 @@ def _findings(result) -> list[str]:
         goal = {n: sum(r["goal"] for r in rs) for n, rs in by.items()}
         won = {n: sum(r["winner"] for r in rs) for n, rs in by.items()}
         n_cases = len({r["case"] for r in mine})
+        ties = len({r["case"] for r in mine if result.winners[r["case"]].startswith("tie")})
         best = max(won, key=lambda n: (won[n], goal[n]))
-        sent = (f"**{loop}** ({n_cases} evaluation cases): most cases won by {best} ({won[best]}); goal met by "
+        sent = (f"**{loop}** ({n_cases} evaluation cases, {ties} of them tied: equal runs): most cases won by "
+                f"{best} ({won[best]}); goal met by "
                 + ", ".join(f"{n} {goal[n]}" for n in by) + ".")
         for a, b in (("paper", "fixed-damping"), ("paper-learning", "fixed-damping")):
             if a in by and b in by:
@@ -189,9 +194,13 @@ def _findings(result) -> list[str]:
     return out
 
 
-def _beats(a, b) -> bool:
+def _order(r) -> tuple:
     from .goal import score
-    return score(a) < score(b)
+    return score(r)
+
+
+def _beats(a, b) -> bool:
+    return _order(a) < _order(b)
 
 
 def _paragraph(result) -> list[str]:
@@ -205,27 +214,38 @@ def _paragraph(result) -> list[str]:
     cases: dict = {}
     for r in ev:
         cases.setdefault(r["case"], {})[r["contestant"]] = r
-    per_loop, per_k = {}, {}
+    per_loop, per_k, won_rows, lost_rows = {}, {}, [], []
     for c, d in cases.items():
         loop = d["paper"]["loop"]
-        won = _beats(d["paper"], d["fixed-damping"]) or ("paper-learning" in d and
-                                                         _beats(d["paper-learning"], d["fixed-damping"]))
+        best = min((d[n] for n in ("paper", "paper-learning") if n in d), key=lambda r: _order(r))
+        won = _beats(best, d["fixed-damping"])
+        (won_rows if won else lost_rows).append((best, d["fixed-damping"]))
         a = per_loop.setdefault(loop, [0, 0])
         a[0], a[1] = a[0] + won, a[1] + 1
         b = per_k.setdefault(d["paper"]["stiffness"], [0, 0])
         b[0], b[1] = b[0] + won, b[1] + 1
     best_k = [k for k, (w, n) in sorted(per_k.items()) if n and w / n >= 0.5]
     worst_k = [k for k, (w, n) in sorted(per_k.items()) if n and w / n < 0.25]
-    text = ("Against fixed damping tuned alike, the paper's semi-active controller (with the true k_e or "
-            "learned) does better, by the winner's ordering, in " +
+    text = ("Against fixed damping tuned alike, the paper's semi-active controller (the better of: with the true "
+            "k_e, learned) does better, by the winner's ordering, in " +
             ", ".join(f"{w}/{n} {loop} cases" for loop, (w, n) in per_loop.items()) + ". " +
             (f"It does so in at least half the cases at k_e = {', '.join(f'{k:g}' for k in best_k)} N/m"
              if best_k else "At no k_e does it do so in half the cases") +
             (f", and in under a quarter at k_e = {', '.join(f'{k:g}' for k in worst_k)} N/m. " if worst_k else ". "))
-    text += ("Why: b_v = λ|x − x_fd| is largest at the touch and vanishes at x_fd, so one set of gains can brake "
-             "the impact and still leave only the small b_f near x_fd, where one fixed b_f must trade the peak "
-             "against the settling time; that needs x_fd (k_e and the surface) and a loop fast enough to act "
-             "during the impact. ")
+
+    def medians(pairs):
+        return [_fmt(_median([p[i][k] for p in pairs])) for k in ("peak_over_floor", "settling_time_s")
+                for i in (0, 1)]
+    for label, pairs in (("Where it does better", won_rows), ("Where it does not", lost_rows)):
+        if pairs:
+            pw, pf, sw, sf = medians(pairs)
+            goal = sum(bool(p[0]["goal"]) for p in pairs)
+            text += (f"{label} ({len(pairs)} cases), its median peak/floor is {pw} against {pf} for fixed damping, "
+                     f"its median settling {sw} s against {sf} s, and it meets the goal line in {goal}. ")
+    text += ("The mechanism the law offers (eq. 9): b_v = λ|x − x_fd| is largest at the touch and vanishes at "
+             "x_fd, so one set of gains can brake the impact and leave only b_f near x_fd, where one fixed b_f "
+             "trades the peak against the settling time; it needs x_fd (k_e and the surface) and a loop fast "
+             "enough to act during the impact. ")
     real = [d for d in cases.values() if d["paper"]["loop"] == "speed-100Hz-real" and d["paper"]["speed"] >= 0.3]
     if real:
         best = [min(r["peak_over_floor"] for r in d.values() if r["peak_over_floor"] is not None) for d in real
@@ -261,8 +281,10 @@ def write_report(result, out: Path, *, results_path: Path, figures) -> Path:
     summ = summary(result)
     lines = ["# semidamp bench-control", "",
              f"{s['cases']} cases ({s['tuning_cases']} for tuning), {len(s['contestants'])} controllers, "
-             f"{len(result.rows) + len(result.reference_rows)} runs in {s['wall_s']:.0f} s on {s['workers']} "
-             f"worker(s). Results: `{results_path.name}`.", "",
+             f"{len(result.rows) + len(result.reference_rows) + s.get('tuning_runs', 0)} runs in "
+             f"{s['wall_s']:.0f} s on {s['workers']} worker process(es) (tuning {s.get('wall_tuning_s', 0):.0f} s, "
+             f"evaluation {s.get('wall_evaluation_s', 0):.0f} s, reference scan {s.get('wall_reference_s', 0):.0f} "
+             f"s). Results: `{results_path.name}`; one row per case: `cases.csv`.", "",
              "## How", "",
              f"- **Grid:** k_e ∈ {s['grid']['stiffness']} N/m, b_e ∈ {s['grid']['damping']} N·s/m, v_c ∈ "
              f"{s['grid']['speed']} m/s, surface ∈ {s['grid']['surface']}; loop classes "
@@ -270,23 +292,29 @@ def write_report(result, out: Path, *, results_path: Path, figures) -> Path:
              "starts 5 cm before the true surface at v_c and runs 1.5 s past the nominal touch; an unknown surface "
              "lies at a seeded offset in ±5 mm of the nominal one (`controller.surface = \"unknown\"`, detection "
              "by force); the continuous class has no unknown cases (detection counts samples).",
-             f"- **Tuning:** `semidamp tune` (issue 11) is not on this branch, so every controller, the paper's "
-             f"included, is tuned by the same stated tuner, `{s['tuner']}`: a seeded random search with an equal "
-             f"budget of {s['budget']} candidates (its defaults first) per controller and loop class, minimising the "
-             f"mean run cost over the tuning cases (a seeded {s['fraction']:.0%} of each loop class, seed "
-             f"{s['seed']}); then every case is run with the tuned values, and the tables count the evaluation "
-             "cases only. Run cost (`semidamp.bench.tuning.run_cost`): settling time [s] (2.5 s + "
-             "log1p(|F_end − F_d|/F_d) when it never settles) + 3·log1p(losses) + 3·log1p((peak/bound − 1)⁺); "
-             "102.5 for a failed run. `run_suite(..., tuner=...)` takes another tuner.",
+             f"- **Tuning:** every controller, the paper's included, is tuned by the tuner of `semidamp tune`, "
+             f"`{s['tuner']}` (a seeded Latin-hypercube start, then Nelder–Mead in the unit cube of the "
+             f"controller's search box, `semidamp.bench.tuning.SPACES`), starting from the controller's own values, "
+             f"with the same budget of {s['budget']} distinct candidates per controller and loop class, on the "
+             f"tuning cases (a seeded {s['fraction']:.0%} of each loop class, seed {s['seed']}: "
+             f"{s['tuning_cases']} of {s['cases']} cases, {s.get('tuning_runs', 0)} tuning runs). A candidate's "
+             "score is the mean run cost over its loop class's tuning cases (not the worst case: some cases no "
+             "controller can meet, and the worst case would tune for those alone; see `semidamp.bench.tuning`). "
+             "Then every case is run with the tuned values; the tables count the evaluation cases only. Run cost "
+             "(`semidamp.bench.tuning.run_cost`): settling time [s] (2.5 s + log1p(|F_end − F_d|/F_d) when it "
+             "never settles) + 3·log1p(losses) + 3·log1p((peak/bound − 1)⁺); 102.5 for a failed run.",
              "- **Goal line:** 0 losses, peak ≤ max(1.1·F_d, 1.05·b_e·v_c), settling (from first contact) ≤ ½ "
              f"of the best fixed-damping reference run meeting the same peak bound (b_f scanned over "
-             f"{[round(v, 3) for v in REFERENCE_BF]} N·s/m with the tuned k_p2); where no reference run meets the "
+             f"{[round(v, 3) for v in s['reference_bf']]} N·s/m with the tuned k_p2); where no reference run meets the "
              "bound the settling clause has no reference (cases listed below).",
-             "- **Winner:** goal met first, then no failure, fewer losses, less peak excess, shorter settling.", "",
-             "## Tuned parameters", "", "| controller | loop class | parameters | tuning cost |", "|---|---|---|---|"]
+             "- **Winner:** goal met first, then no failure, fewer losses, less peak excess, shorter settling, "
+             "lower RMS force error (which decides where no run settles).", "",
+             "## Tuned parameters", "",
+             "| controller | loop class | parameters | mean tuning cost | candidates scored / budget |",
+             "|---|---|---|---|---|"]
     for (n, loop), d in result.tuned.items():
-        p = ", ".join(f"{k}={v:.4g}" for k, v in sorted(d["params"].items())) or "(defaults)"
-        lines.append(f"| {n} | {loop} | {p} | {d['cost']:.3g} |")
+        p = ", ".join(f"{k}={v:.4g}" for k, v in sorted(d.params.items())) or "(defaults)"
+        lines.append(f"| {n} | {loop} | {p} | {d.cost:.3g} | {len(d.history)} / {d.budget} |")
     lines += ["", "## Findings", ""] + [f"- {t}" for t in _findings(result)] + [""] + _paragraph(result)
     for loop in dict.fromkeys(r["loop"] for r in result.rows):
         lines += [f"## {loop}", "", *_loop_table(result, loop), ""]
@@ -305,12 +333,29 @@ def write_report(result, out: Path, *, results_path: Path, figures) -> Path:
     return path
 
 
+def write_cases(result, path: Path) -> Path:
+    """One row per case: its grid point, split, reference settling [s], winner and the
+    controllers that meet the goal line (``;``-separated)."""
+    met = summary(result)["goal_line"]
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["case", "loop", "stiffness", "damping", "speed", "surface", "split", "reference_settling_s",
+                    "winner", "goal_met_by"])
+        for c in dict.fromkeys(r["case"] for r in result.rows):
+            r = next(r for r in result.rows if r["case"] == c)
+            ref = result.references.get(c)
+            w.writerow([c, r["loop"], r["stiffness"], r["damping"], r["speed"], r["surface"], r["split"],
+                        "" if ref is None else f"{ref:.6g}", result.winners[c], ";".join(met[c])])
+    return path
+
+
 def write_all(result, out: Path) -> dict:
     """Every output into ``out`` (created); returns their paths."""
     out.mkdir(parents=True, exist_ok=True)
     res = write_results(result.rows, out / "results")
     ref = write_results(result.reference_rows, out / "reference")
+    cases = write_cases(result, out / "cases.csv")
     figs = write_figures(result, out)
     rep = write_report(result, out, results_path=res, figures=figs)
     (out / "summary.json").write_text(json.dumps(summary(result), indent=1, default=str))
-    return {"report": rep, "results": res, "reference": ref, "figures": figs}
+    return {"report": rep, "results": res, "reference": ref, "cases": cases, "figures": figs}
