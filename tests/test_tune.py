@@ -244,3 +244,18 @@ def test_api_bad_input_raises_parameter_error():
         _step_tune(free={})
     with pytest.raises(ParameterError, match="samples"):
         _step_tune(samples=0)
+
+
+@pytest.mark.parametrize("budget", [1, 2, 5, 6, 9, 40])
+def test_the_search_scores_exactly_its_budget_even_when_nelder_mead_stops_early(budget):
+    from semidamp.sweeps.search import minimise
+    seen = []
+
+    def flat(z):                    # a flat score: Nelder–Mead stops at once
+        seen.append(tuple(z))
+        return 1.0
+    pts = minimise(flat, 2, budget, np.random.default_rng(0), start=np.array([0.5, 0.5]))
+    assert len(pts) == budget == len(seen) == len(set(seen))
+    assert next(iter(pts)) == (0.5, 0.5)                        # the start is scored first
+    again = minimise(flat, 2, budget, np.random.default_rng(0), start=np.array([0.5, 0.5]))
+    assert list(again) == list(pts)                             # seeded

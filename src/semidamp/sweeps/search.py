@@ -8,7 +8,9 @@ budget. The caller maps the unit cube [0, 1]^p onto its own box and scores a poi
 1. the caller's start (its own gains), then ``max(4, budget // 3)`` Latin-hypercube
    points (capped by the budget), all seeded;
 2. Nelder–Mead (scipy) from the best of them, with an initial simplex of 0.15 of the box
-   pointing inward, within the box, until the budget of *distinct* points is spent.
+   pointing inward, within the box, until the budget of *distinct* points is spent;
+3. if Nelder–Mead converges first, seeded uniform points until it is: every search scores
+   exactly ``budget`` distinct points, so "the same budget" is exact.
 
 A score is a float (lower is better) or a tuple compared lexicographically; Nelder–Mead
 sees :func:`scalar` of it. :func:`feasibility_score` builds the tune's lexicographic
@@ -77,7 +79,7 @@ def feasibility_score(objective: float | None, *, unstable: float = 0.0, failed:
 
 def minimise(score: Callable[[np.ndarray], float], p: int, budget: int, rng: np.random.Generator,
              start: np.ndarray | None = None, *, step: float = 0.15) -> dict[tuple, float]:
-    """Score at most ``budget`` distinct points of [0, 1]^p, best first found by the search.
+    """Score exactly ``budget`` distinct points of [0, 1]^p, in the order the search visits them.
 
     Parameters
     ----------
@@ -120,7 +122,7 @@ def minimise(score: Callable[[np.ndarray], float], p: int, budget: int, rng: np.
     except _Spent:
         return cache
     best = np.array(min(cache, key=lambda k: cache[k]))
-    if budget - len(cache) > 1:
+    if len(cache) < budget:
         from scipy.optimize import minimize
         simplex = np.vstack([best] + [np.clip(best + step * np.eye(p)[j] * (1 if best[j] < 0.5 else -1), 0, 1)
                                       for j in range(p)])
@@ -129,4 +131,9 @@ def minimise(score: Callable[[np.ndarray], float], p: int, budget: int, rng: np.
                      options={"initial_simplex": simplex, "maxfev": 4 * budget, "xatol": 1e-5, "fatol": 0.0})
         except _Spent:
             pass
+    try:                               # Nelder–Mead converged early: the budget is spent on
+        while len(cache) < budget:     # seeded uniform points, so every search scores exactly `budget`
+            scored(rng.random(p))
+    except _Spent:
+        pass
     return cache
