@@ -18,6 +18,8 @@ from numba import njit
 from . import accum as A
 from .held import held_coefficients
 from .locate import candidate, locate
+from .tight import law as _law
+from .tight import tight
 
 __all__ = ["run_batch", "P_SIZE", "ST_SIZE", "FAIL_NONE", "FAIL_DIVERGED", "FAIL_EVENTS", "FAIL_CHATTER"]
 
@@ -54,29 +56,6 @@ def _nodes(M, c, k, h):
 
 
 @njit(cache=True)
-def _law(p, t, x, v, F):
-    """F_c [N] of the hybrid controller at a sample (the compiled kernel's arithmetic)."""
-    n = int(p[17])
-    if x >= 0.0:
-        fd, kp2, bf, lam, bvmax, ke = p[4], p[5], p[6], p[7], p[8], p[2]
-        u = (1.0 + kp2) * fd + 0.0 * x + (-bf) * v + (-kp2) * F
-        if lam > 0.0:
-            x_fd = fd / ke
-            width = bvmax / lam if math.isfinite(bvmax) else math.inf
-            if math.isfinite(bvmax) and (x + (-(x_fd + width)) >= 0.0 or x + (-(x_fd - width)) < 0.0):
-                bv = bvmax
-            else:
-                e = x + (-x_fd)
-                bv = lam * e if e >= 0.0 else -lam * e
-            u = u - bv * v
-        return u
-    acc = 0.0
-    for i in range(n - 1, -1, -1):
-        acc = acc * t + p[18 + i]
-    return acc + (-p[15]) * x + (-p[16]) * v + 0.0 * F
-
-
-@njit(cache=True)
 def _run(p, out, status):
     M, fric, ke_e, be_e = p[0], p[1], p[2], p[3]
     T, t_end, x, v, limit, max_events = p[9], p[10], p[11], p[12], p[13], p[14]
@@ -99,29 +78,13 @@ def _run(p, out, status):
     n_full = int(t_end / T * (1 + 1e-12))
     full_period = T * (1 - 1e-12)
     k, resample, u, events, stuck = 0, False, 0.0, 0, 0
-    h2 = 2.0 * h
-    tight = m == 1
+    one_step = m == 1
     fail, t_fail = FAIL_NONE, 0.0
     while k < n_periods:
         sampled = False
-        if tight and not resample:
-            k_stop = min(n_full, k + _CHUNK)
-            c00, c01, c02, c10, c11, c12 = cf
-            while k < k_stop:
-                t = k * T
-                u = _law(p, t, x, v, ke * x + be * v)
-                if has:
-                    A.interval(S, M, c, kk, ke, be, rt, rx, rv, t, x, v, ru, u, nd, h)
-                A.row(S, stack, t, x, ke * x + be * v, M, c, kk, ke, be, rt, rx, rv, ru)
-                has, rt, rx, rv, ru = True, t, x, v, u
-                x1 = c00 * x + c01 * v + c02 * u
-                v1 = c10 * x + c11 * v + c12 * u
-                if (s0 * x1 <= 0.0 or not -limit <= x1 <= limit
-                        or (s0 * v < 0.0 < s0 * v1 and min(s0 * x, s0 * x1) <= h2 * max(-s0 * v, s0 * v1))):
-                    sampled = True
-                    break
-                x, v = x1, v1
-                k += 1
+        if one_step and not resample:
+            k, x, v, u, has, rt, rx, rv, ru, sampled = tight(p, S, stack, k, min(n_full, k + _CHUNK), T, x, v, u,
+                                                             has, rt, rx, rv, ru, ke, be, c, kk, cf, nd, h, s0, limit, M)
             if k >= n_periods:
                 break
         t = k * T
