@@ -129,23 +129,30 @@ def tight(p, S, stack, k, k_stop, T, x, v, u, has, rt, rx, rv, ru, ke, be, c, kk
         v2 = n23 * rx + n24 * rv + n25 * ru
         v3 = n33 * rx + n34 * rv + n35 * ru
         v4 = n43 * rx + n44 * rv + n45 * ru
+        a0 = (ru - c * rv - kk * rx) / M
+        a1 = (ru - c * v - kk * x) / M
         e_add = 0.0
         if ru != 0.0:
-            p0, p1, p2, p3, p4 = ru * v0, ru * v1, ru * v2, ru * v3, ru * v4
-            gl = 0.0
-            gl += _W0 * abs(p0)
-            gl += _W1 * abs(p1)
-            gl += _W2 * abs(p2)
-            gl += _W3 * abs(p3)
-            gl += _W4 * abs(p4)
-            lo = min(min(ru * rv, u * v), p0, p1, p2, p3, p4)
-            hi = max(max(ru * rv, u * v), p0, p1, p2, p3, p4)
-            if hi > 0.0 and lo < 0.0:
-                turn = v0 * rv < 0.0 or v1 * rv < 0.0 or v2 * rv < 0.0 or v3 * rv < 0.0 or v4 * rv < 0.0
-                special = special or rv * v < 0.0 or turn
+            if rv * v > 0.0 and a0 * a1 > 0.0:
+                # ẋ keeps its sign and is monotone (ẍ of one region has at most one zero in a
+                # sub-step, as ρh <= 1/4): ∫|F_c ẋ| dt is |F_c||Δx|, what the nodes sum to
                 e_add = abs(ru) * abs(x - rx)
             else:
-                e_add = gl * dt
+                p0, p1, p2, p3, p4 = ru * v0, ru * v1, ru * v2, ru * v3, ru * v4
+                gl = 0.0
+                gl += _W0 * abs(p0)
+                gl += _W1 * abs(p1)
+                gl += _W2 * abs(p2)
+                gl += _W3 * abs(p3)
+                gl += _W4 * abs(p4)
+                lo = min(min(ru * rv, u * v), p0, p1, p2, p3, p4)
+                hi = max(max(ru * rv, u * v), p0, p1, p2, p3, p4)
+                if hi > 0.0 and lo < 0.0:
+                    turn = v0 * rv < 0.0 or v1 * rv < 0.0 or v2 * rv < 0.0 or v3 * rv < 0.0 or v4 * rv < 0.0
+                    special = special or rv * v < 0.0 or turn
+                    e_add = abs(ru) * abs(x - rx)
+                else:
+                    e_add = gl * dt
         if st_on:
             if free:
                 acc = sq_free
@@ -165,8 +172,6 @@ def tight(p, S, stack, k, k_stop, T, x, v, u, has, rt, rx, rv, ru, ke, be, c, kk
         else:
             sq_add = 0.0
         if incon:
-            a0 = (ru - c * rv - kk * rx) / M
-            a1 = (ru - c * v - kk * x) / M
             df0, df1 = ke * rv + be * a0, ke * v + be * a1
             special = (special or (df0 > 0.0 > df1) or (df0 < 0.0 < df1) or rv > 0.0 > v
                        or ph_row < 2.0 or (pl_n > 0.0 and f != pl_val and prev_d_set == 1.0 and prev_d < pl_val > f)
