@@ -8,7 +8,7 @@ import math
 
 from numba import njit
 
-from .held import held_eval
+from .held import held_coefficients, held_eval
 
 __all__ = ["candidate", "locate", "root_of"]
 
@@ -100,7 +100,10 @@ def locate(s, M, c, k, x0, v0, a0, x1, v1, a1, u, ta, tb):
 def root_of(which, M, c, k, ke, be, x0, v0, u, level, a, b):
     """A root in [a, b] (local times [s]) of one output of the held-input solution,
     bracketed by a sign change: which 0 is ẋ, 1 is Ḟ = k_e ẋ + b_e ẍ, 2 is
-    F − level with F = k_e x + b_e ẋ. Newton safeguarded by bisection."""
+    F − level with F = k_e x + b_e ẋ. Newton safeguarded by bisection, ended where the
+    output is zero to its rounding (8 ulp of the sum of its terms' magnitudes): where
+    k_e ẋ + b_e ẍ cancels, that noise would keep Newton's steps above 4 ulp of t and
+    leave the end to bisection, tens of iterations later."""
     fa = _out(which, M, c, k, ke, be, x0, v0, u, level, a)[0]
     fb = _out(which, M, c, k, ke, be, x0, v0, u, level, b)[0]
     if fa == 0.0:
@@ -110,8 +113,8 @@ def root_of(which, M, c, k, ke, be, x0, v0, u, level, a, b):
     up = fa < 0.0
     t = 0.5 * (a + b)
     for _ in range(200):
-        f, df = _out(which, M, c, k, ke, be, x0, v0, u, level, t)
-        if f == 0.0:
+        f, df, scale = _out_scale(which, M, c, k, ke, be, x0, v0, u, level, t)
+        if abs(f) <= 8.0 * EPS * scale:          # zero to rounding: a closer t is noise
             return t
         if (f < 0.0) == up:
             a = t
@@ -138,3 +141,21 @@ def _out(which, M, c, k, ke, be, x0, v0, u, level, t):
     if which == 1:
         return ke * v + be * acc, ke * acc + be * jerk
     return ke * x + be * v - level, ke * v + be * acc
+
+
+@njit(cache=True)
+def _out_scale(which, M, c, k, ke, be, x0, v0, u, level, t):
+    """:func:`_out` at t, and the sum of the magnitudes of the terms of its output
+    (the scale of its rounding)."""
+    c0, c1, c2, c3, c4, c5 = held_coefficients(M, c, k, t)
+    x, v = c0 * x0 + c1 * v0 + c2 * u, c3 * x0 + c4 * v0 + c5 * u
+    acc = (u - c * v - k * x) / M
+    jerk = (-c * acc - k * v) / M
+    sx = abs(c0 * x0) + abs(c1 * v0) + abs(c2 * u)
+    sv = abs(c3 * x0) + abs(c4 * v0) + abs(c5 * u)
+    sa = (abs(u) + abs(c) * sv + abs(k) * sx) / M
+    if which == 0:
+        return v, acc, sv
+    if which == 1:
+        return ke * v + be * acc, ke * acc + be * jerk, abs(ke) * sv + abs(be) * sa
+    return ke * x + be * v - level, ke * v + be * acc, abs(ke) * sx + abs(be) * sv + abs(level)
