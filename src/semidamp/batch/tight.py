@@ -10,9 +10,12 @@ period is held in local variables, and each period is either
 - *plain*: the interval and the row change only running sums, maxima and the last
   values (the same operations as :mod:`~semidamp.batch.accum`, in the same order), or
 - *special*: anything else (a turning point of ẋ or an extremum of F inside the
-  interval, a new force scale, a grid peak, a settling decision, a stack
-  decision, the first rows of a phase): the locals are written back into ``S``, the
-  two functions of :mod:`~semidamp.batch.accum` run, and the locals are read again.
+  interval, a new force scale, a settling decision, the first rows of a phase): the
+  locals are written back into ``S``, the two functions of :mod:`~semidamp.batch.accum`
+  run, and the locals are read again.
+
+A grid peak or a sample that decides a peak of the prominence stack is plain too: the
+few slots accum's push and sample read are written first, and they run on ``S``.
 
 The test for *plain* reads only the state before the period, so a special period is
 computed by exactly the code that computed it before.
@@ -57,15 +60,25 @@ def law(p, t, x, v, F):
 
 
 @njit(cache=True)
-def _load(S, stack):
+def _stack_view(S, stack):
+    """The open contact phase's stack as the plain path reads it: the top entry's gap,
+    the bounds (lo, hi) within which a sample decides no undecided peak (every one has
+    P - thr < F <= P), and whether any is undecided."""
     incon = S[A.INCON] == 1.0
     gap = stack[int(S[A.NSTACK]) - 1, _GAP] if incon else 0.0
-    lo, hi = -math.inf, math.inf                     # every undecided peak P: P - thr < F <= P keeps it so
-    if incon and S[A.UNDECIDED] != 0.0:
+    lo, hi = -math.inf, math.inf
+    undecided = incon and S[A.UNDECIDED] != 0.0
+    if undecided:
         thr = A._PROM * S[A.FSCALE]
         for i in range(1, int(S[A.NSTACK])):
             if stack[i, _DONE] == 0.0:
                 lo, hi = max(lo, stack[i, _P] - thr), min(hi, stack[i, _P])
+    return gap, lo, hi, undecided
+
+
+@njit(cache=True)
+def _load(S, stack):
+    gap, lo, hi, _ = _stack_view(S, stack)
     return (S[A.ENERGY], S[A.SQ], S[A.RES_T], S[A.RES_F], S[A.NROWS], S[A.T_PREV], S[A.F_PREV], S[A.SEG_PREV],
             S[A.ST_T], S[A.ST_F], S[A.ST_SEG], S[A.ST_PEND], S[A.ST_ANY], S[A.XMAX], S[A.PH_ROW], S[A.XP1],
             S[A.XP2], S[A.PH_GMAX], S[A.PH_GMAX_T], S[A.PREV_D], S[A.PREV_D_SET], S[A.PL_VAL], S[A.PL_N],
@@ -102,8 +115,10 @@ def tight(p, S, stack, k, k_stop, T, x, v, u, has, rt, rx, rv, ru, ke, be, c, kk
      ph_row, xp1, xp2, ph_gmax, ph_gmax_t, prev_d, prev_d_set, pl_val, pl_n, pl_t, im_l, im_l_t, im_r,
      im_r_t, xim, xim_l, gap, lo_b, hi_b) = _load(S, stack)
     fd, fscale, seg = S[A.FD], S[A.FSCALE], S[A.SEG]
-    st_on, incon, undecided = S[A.ST_ON] == 1.0, S[A.INCON] == 1.0, S[A.UNDECIDED] != 0.0
+    st_on, incon = S[A.ST_ON] == 1.0, S[A.INCON] == 1.0
+    undecided = incon and S[A.UNDECIDED] != 0.0
     band = A._BAND * fd
+    thr = A._PROM * fscale
     free = ke == 0.0 and be == 0.0
     sq_free = 0.0
     for j in range(5):
@@ -174,8 +189,7 @@ def tight(p, S, stack, k, k_stop, T, x, v, u, has, rt, rx, rv, ru, ke, be, c, kk
         if incon:
             df0, df1 = ke * rv + be * a0, ke * v + be * a1
             special = (special or (df0 > 0.0 > df1) or (df0 < 0.0 < df1) or rv > 0.0 > v
-                       or ph_row < 2.0 or (pl_n > 0.0 and f != pl_val and prev_d_set == 1.0 and prev_d < pl_val > f)
-                       or (undecided and not (lo_b < f <= hi_b)))
+                       or ph_row < 2.0)
         if st_on and abs(f - fd) <= band and st_pend == 1.0:
             special = True
         if special:
@@ -188,7 +202,8 @@ def tight(p, S, stack, k, k_stop, T, x, v, u, has, rt, rx, rv, ru, ke, be, c, kk
             (energy, sq, res_t, res_f, nrows, t_prev, f_prev, seg_prev, st_t, st_f, st_seg, st_pend, st_any,
              xmax, ph_row, xp1, xp2, ph_gmax, ph_gmax_t, prev_d, prev_d_set, pl_val, pl_n, pl_t, im_l,
              im_l_t, im_r, im_r_t, xim, xim_l, gap, lo_b, hi_b) = _load(S, stack)
-            fscale, st_on, undecided = S[A.FSCALE], S[A.ST_ON] == 1.0, S[A.UNDECIDED] != 0.0
+            fscale, st_on = S[A.FSCALE], S[A.ST_ON] == 1.0
+            undecided, thr = incon and S[A.UNDECIDED] != 0.0, A._PROM * fscale
         else:
             # ---- a plain period: the interval's and the row's running figures ----
             energy += e_add
@@ -215,10 +230,21 @@ def tight(p, S, stack, k, k_stop, T, x, v, u, has, rt, rx, rv, ru, ke, be, c, kk
                 if pl_n > 0.0 and f == pl_val:       # a plateau goes on
                     pl_n += 1.0
                 else:
+                    if pl_n > 0.0 and prev_d_set == 1.0 and prev_d < pl_val > f:
+                        # a grid peak at the plateau before: accum's push, on the state it reads
+                        S[A.PL_VAL], S[A.PL_N], S[A.PL_T] = pl_val, pl_n, pl_t
+                        S[A.IM_L], S[A.IM_L_T], S[A.IM_R], S[A.IM_R_T] = im_l, im_l_t, im_r, im_r_t
+                        stack[int(S[A.NSTACK]) - 1, _GAP] = gap
+                        A._push_peak(S, stack, thr)
+                        gap, lo_b, hi_b, undecided = _stack_view(S, stack)
                     if pl_n > 0.0:
                         prev_d, prev_d_set = pl_val, 1.0
                     pl_val, pl_n, pl_t = f, 1.0, t
                 gap = min(gap, f)
+                if undecided and not (lo_b < f <= hi_b):
+                    stack[int(S[A.NSTACK]) - 1, _GAP] = gap       # accum's sample decides
+                    A._sample(S, stack, f, thr)
+                    gap, lo_b, hi_b, undecided = _stack_view(S, stack)
         has, rt, rx, rv, ru = True, t, x, v, u
         x1 = c00 * x + c01 * v + c02 * u
         v1 = c10 * x + c11 * v + c12 * u
