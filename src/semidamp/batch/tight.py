@@ -9,13 +9,15 @@ period is held in local variables, and each period is either
 
 - *plain*: the interval and the row change only running sums, maxima and the last
   values (the same operations as :mod:`~semidamp.batch.accum`, in the same order), or
-- *special*: anything else (a turning point of ẋ or an extremum of F inside the
-  interval, a new force scale, a settling decision, the first rows of a phase): the
+- *special*: anything else (a sub-step after an event, ẋ turning twice inside, a new
+  force scale, a refinement of the settling time, the first rows of a phase): the
   locals are written back into ``S``, the two functions of :mod:`~semidamp.batch.accum`
   run, and the locals are read again.
 
-A grid peak or a sample that decides a peak of the prominence stack is plain too: the
-few slots accum's push and sample read are written first, and they run on ``S``.
+A turning point of ẋ or an extremum of F inside the interval is plain too (the same
+root and evaluation as accum's), and so is a grid peak or a sample that decides a peak
+of the prominence stack: the few slots accum's push and sample read are written
+first, and they run on ``S``.
 
 The test for *plain* reads only the state before the period, so a special period is
 computed by exactly the code that computed it before.
@@ -28,6 +30,8 @@ import math
 from numba import njit
 
 from . import accum as A
+from .held import held_eval
+from .locate import root_of
 
 __all__ = ["law", "tight"]
 
@@ -57,6 +61,20 @@ def law(p, t, x, v, F):
     for i in range(n - 1, -1, -1):
         acc = acc * t + p[18 + i]
     return acc + (-p[15]) * x + (-p[16]) * v + 0.0 * F
+
+
+@njit(cache=True)
+def _turn(M, c, k, ke, be, x0, v0, u, dt):
+    """x [m] where ẋ changes sign inside an interval of length dt [s] (accum's root)."""
+    return held_eval(M, c, k, x0, v0, u, root_of(0, M, c, k, ke, be, x0, v0, u, 0.0, 0.0, dt))[0]
+
+
+@njit(cache=True)
+def _peak(M, c, k, ke, be, x0, v0, u, dt):
+    """(F [N], local time [s]) of the extremum of F inside an interval (accum's root)."""
+    ts = root_of(1, M, c, k, ke, be, x0, v0, u, 0.0, 0.0, dt)
+    xs, vs, _ = held_eval(M, c, k, x0, v0, u, ts)
+    return ke * xs + be * vs, ts
 
 
 @njit(cache=True)
@@ -139,20 +157,20 @@ def tight(p, S, stack, k, k_stop, T, x, v, u, has, rt, rx, rv, ru, ke, be, c, kk
         dt = t - rt
         special = not has or nrows == 0.0 or abs(dt - h) > 1e-9 * h or abs(f) > fscale
         # the interval [rt, t]: ∫|F_c ẋ| dt (nodes v0..v4), ∫(F − F_d)² dt, extrema
-        v0 = n03 * rx + n04 * rv + n05 * ru
-        v1 = n13 * rx + n14 * rv + n15 * ru
-        v2 = n23 * rx + n24 * rv + n25 * ru
-        v3 = n33 * rx + n34 * rv + n35 * ru
-        v4 = n43 * rx + n44 * rv + n45 * ru
-        a0 = (ru - c * rv - kk * rx) / M
-        a1 = (ru - c * v - kk * x) / M
+        m0 = ru - c * rv - kk * rx                   # M ẍ at both ends
+        m1 = ru - c * v - kk * x
+        xs0 = math.nan                     # x where ẋ changes sign inside (energy split, x's maximum)
+        if rv * v < 0.0 and not special:
+            xs0 = _turn(M, c, kk, ke, be, rx, rv, ru, dt)
         e_add = 0.0
         if ru != 0.0:
-            if rv * v > 0.0 and a0 * a1 > 0.0:
+            if rv * v > 0.0 and m0 * m1 > 0.0:
                 # ẋ keeps its sign and is monotone (ẍ of one region has at most one zero in a
                 # sub-step, as ρh <= 1/4): ∫|F_c ẋ| dt is |F_c||Δx|, what the nodes sum to
                 e_add = abs(ru) * abs(x - rx)
             else:
+                v0, v1, v2 = n03 * rx + n04 * rv + n05 * ru, n13 * rx + n14 * rv + n15 * ru, n23 * rx + n24 * rv + n25 * ru
+                v3, v4 = n33 * rx + n34 * rv + n35 * ru, n43 * rx + n44 * rv + n45 * ru
                 p0, p1, p2, p3, p4 = ru * v0, ru * v1, ru * v2, ru * v3, ru * v4
                 gl = 0.0
                 gl += _W0 * abs(p0)
@@ -163,15 +181,19 @@ def tight(p, S, stack, k, k_stop, T, x, v, u, has, rt, rx, rv, ru, ke, be, c, kk
                 lo = min(min(ru * rv, u * v), p0, p1, p2, p3, p4)
                 hi = max(max(ru * rv, u * v), p0, p1, p2, p3, p4)
                 if hi > 0.0 and lo < 0.0:
-                    turn = v0 * rv < 0.0 or v1 * rv < 0.0 or v2 * rv < 0.0 or v3 * rv < 0.0 or v4 * rv < 0.0
-                    special = special or rv * v < 0.0 or turn
-                    e_add = abs(ru) * abs(x - rx)
+                    if rv * v < 0.0:
+                        e_add = abs(ru) * (abs(xs0 - rx) + abs(x - xs0))
+                    else:
+                        e_add = abs(ru) * abs(x - rx)
+                        special = special or v0 * rv < 0.0 or v1 * rv < 0.0 or v2 * rv < 0.0 or v3 * rv < 0.0 or v4 * rv < 0.0
                 else:
                     e_add = gl * dt
         if st_on:
             if free:
                 acc = sq_free
             else:
+                v0, v1, v2 = n03 * rx + n04 * rv + n05 * ru, n13 * rx + n14 * rv + n15 * ru, n23 * rx + n24 * rv + n25 * ru
+                v3, v4 = n33 * rx + n34 * rv + n35 * ru, n43 * rx + n44 * rv + n45 * ru
                 acc = 0.0
                 e = ke * (n00 * rx + n01 * rv + n02 * ru) + be * v0 - fd
                 acc += _W0 * (e * e)
@@ -186,11 +208,20 @@ def tight(p, S, stack, k, k_stop, T, x, v, u, has, rt, rx, rv, ru, ke, be, c, kk
             sq_add = acc * dt
         else:
             sq_add = 0.0
+        ext, fs, ext_t, df0 = False, 0.0, 0.0, 0.0
         if incon:
-            df0, df1 = ke * rv + be * a0, ke * v + be * a1
-            special = (special or (df0 > 0.0 > df1) or (df0 < 0.0 < df1) or rv > 0.0 > v
-                       or ph_row < 2.0)
-        if st_on and abs(f - fd) <= band and st_pend == 1.0:
+            special = special or ph_row < 2.0
+            df0, df1 = ke * rv + be * (m0 / M), ke * v + be * (m1 / M)
+            if ((df0 > 0.0 > df1) or (df0 < 0.0 < df1)) and not special:     # an extremum of F inside
+                fs, ts = _peak(M, c, kk, ke, be, rx, rv, ru, dt)
+                ext, ext_t = True, rt + ts
+        pend = st_pend                     # the settling search: a refinement is special
+        if st_on and ext:
+            if abs(fs - fd) > band:
+                pend = 1.0
+            elif st_pend == 1.0:
+                special = True
+        if st_on and abs(f - fd) <= band and pend == 1.0:
             special = True
         if special:
             _store(S, stack, energy, sq, res_t, res_f, nrows, t_prev, f_prev, seg_prev, st_t, st_f, st_seg,
@@ -210,13 +241,22 @@ def tight(p, S, stack, k, k_stop, T, x, v, u, has, rt, rx, rv, ru, ke, be, c, kk
             sq += sq_add
             if incon:
                 im_l, im_l_t, im_r, im_r_t = im_r, im_r_t, -math.inf, math.nan
+                if ext and df0 > 0.0:
+                    im_r, im_r_t = fs, ext_t
                 xim_l, xim = xim, -math.inf
+                if rv > 0.0 > v:
+                    xim = xs0
             res_t = max(res_t, t - t_prev)
             if seg_prev == seg:
                 res_f = max(res_f, abs(f - f_prev))
             nrows += 1.0
-            if st_on and abs(f - fd) > band:
-                st_t, st_f, st_seg, st_pend, st_any = t, f, seg, 1.0, 1.0
+            if st_on:
+                if ext and abs(fs - fd) > band:
+                    if abs(ke * rx + be * rv - fd) <= band and abs(f - fd) <= band:
+                        S[A.FALLBACK] = max(S[A.FALLBACK], 2.0)    # an excursion out of the band between two rows
+                    st_t, st_f, st_seg, st_pend, st_any = ext_t, fs, seg, 1.0, 1.0
+                if abs(f - fd) > band:
+                    st_t, st_f, st_seg, st_pend, st_any = t, f, seg, 1.0, 1.0
             t_prev, f_prev, seg_prev = t, f, seg
             if incon:
                 xmax = max(xmax, x)
