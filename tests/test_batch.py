@@ -95,8 +95,15 @@ def test_every_metric_equals_the_scalar_path(compared):
     assert not bad, bad[:10]
 
 
-def test_unsupported_shapes_run_on_the_scalar_path():
-    scn = sd.load_scenario("ur10-balloon-semiactive", {"sim.duration": 0.5})
-    assert "speed mode" in batch.unsupported(scn)
+@pytest.mark.parametrize("base, overrides, why", [
+    ("ur10-balloon-semiactive", {"sim.duration": 0.5}, "speed mode"),
+    ("paper-fig4", {"controller.kind": "admittance"}, "baseline"),
+    ("paper-fig4", {"controller.surface": "unknown"}, "detects"),
+    ("paper-fig4", {"controller.surface": 0.002}, "believes elsewhere"),
+])
+def test_unsupported_shapes_run_on_the_scalar_path(base, overrides, why):
+    o = {"controller.period": 1e-3, "sim.duration": 1.1} if base == "paper-fig4" else {}
+    scn = sd.load_scenario(base, {**o, **overrides})
+    assert why in batch.unsupported(scn)
     (m, ok, msg, path), = batch.run([scn])
     assert path == "scalar" and m == sd.contact_metrics(sd.simulate(scn))

@@ -34,6 +34,13 @@ def unsupported(scenario) -> str | None:
     c = scenario.controller
     if c.period <= 0:
         return "continuous-time control (the continuous loop stays scalar)"
+    if c.kind != "paper":
+        return f"a baseline controller (controller.kind = {c.kind}): not in the batched kernel"
+    from ..control import believed_surface
+    x_b, _, unknown = believed_surface(scenario)
+    if unknown or x_b != 0.0:
+        return ("a surface the controller detects or believes elsewhere (controller.surface = "
+                f"{c.surface!r}): not in the batched kernel yet")
     if scenario.actuator.mode != "force":
         return "speed mode (actuator.mode = velocity): not in the batched kernel yet"
     if scenario.estimator.method != "none":
@@ -52,16 +59,32 @@ def parameters(scenario) -> np.ndarray:
     ----------
     scenario : Scenario
     """
-    from ..control import make_controller
     from .sampled import P_SIZE
     c, e, pl, s, i = scenario.controller, scenario.environment, scenario.plant, scenario.sim, scenario.initial
-    offset = make_controller(scenario).position.law(()).offset
+    offset = _offset(scenario)
     p = np.zeros(P_SIZE)
     p[:18] = (pl.mass, pl.friction, e.stiffness, e.damping, c.force_desired, c.kp2, c.bf, c.lam, c.bv_max,
               c.period, s.duration, i.position, i.velocity, s.divergence_limit, s.max_events, c.kp1, c.kd,
               len(offset))
     p[18:18 + len(offset)] = offset
     return p
+
+
+_OFFSETS: dict = {}
+
+
+def _offset(scenario) -> tuple[float, ...]:
+    """The ascending offsets of p(t) in the free-motion law (eq. (3)), from the controller
+    :func:`~semidamp.control.make_controller` builds; remembered per (plant, controller,
+    trajectory), which a sweep seldom varies (the controller costs ~10 µs to build)."""
+    key = (scenario.plant, scenario.controller, scenario.trajectory)
+    got = _OFFSETS.get(key)
+    if got is None:
+        from ..control import make_controller
+        if len(_OFFSETS) >= 4096:
+            _OFFSETS.clear()
+        got = _OFFSETS[key] = make_controller(scenario).position.law(()).offset
+    return got
 
 
 def _message(code: int, t: float, events: int, limit: float) -> str:
