@@ -137,14 +137,18 @@ def scaling_rows(n_big: int):
     n = min(N_WORKERS, n_big)
     jobs = [(min(CHUNK, n - a), a) for a in range(0, n, CHUNK)]
     for workers in (1, 2):
-        with ProcessPoolExecutor(workers) as pool:
-            list(pool.map(_chunk, [(2, 0)] * workers))                   # warm up (compile cache)
+        with ProcessPoolExecutor(workers, initializer=_chunk, initargs=((2, 0),)) as pool:
+            list(pool.map(_warm, range(workers)))                        # every worker up, kernel loaded
             t0 = time.perf_counter()
             list(pool.map(_chunk, jobs))
             t = time.perf_counter() - t0
         rows.append((f"N = {n:.0e}", f"{workers} worker process(es), {len(jobs)} chunks", sig(t, 3) + " s",
                      f"{n * 1000 / t:.3g}"))
     return rows
+
+
+def _warm(_):
+    time.sleep(0.5)                  # held long enough that each worker takes one
 
 
 def _chunk(args):

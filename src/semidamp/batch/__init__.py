@@ -45,7 +45,7 @@ def unsupported(scenario) -> str | None:
         return "speed mode (actuator.mode = velocity): not in the batched kernel yet"
     if scenario.estimator.method != "none":
         return f"a learner (estimator.method = {scenario.estimator.method}): not in the batched kernel yet"
-    if not scenario.sensor.ideal:
+    if not _ideal(scenario.sensor):
         return "a sensor model: not in the batched kernel yet"
     if scenario.environment.unilateral:
         return "a unilateral surface (a second guard): not in the batched kernel yet"
@@ -71,13 +71,27 @@ def parameters(scenario) -> np.ndarray:
 
 
 _OFFSETS: dict = {}
+_IDEAL: dict = {}
+
+
+def _ideal(sensor) -> bool:
+    """``sensor.ideal``, remembered per value (it walks every field: ~50 µs a call)."""
+    got = _IDEAL.get(sensor)
+    if got is None:
+        if len(_IDEAL) >= 4096:
+            _IDEAL.clear()
+        got = _IDEAL[sensor] = sensor.ideal
+    return got
+
 
 
 def _offset(scenario) -> tuple[float, ...]:
     """The ascending offsets of p(t) in the free-motion law (eq. (3)), from the controller
-    :func:`~semidamp.control.make_controller` builds; remembered per (plant, controller,
-    trajectory), which a sweep seldom varies (the controller costs ~10 µs to build)."""
-    key = (scenario.plant, scenario.controller, scenario.trajectory)
+    :func:`~semidamp.control.make_controller` builds; remembered per (M, k_p1, k_d, x_d),
+    all that eq. (3)'s p(t) = M ẍ_d + k_p1 x_d + k_d ẋ_d reads (the controller costs
+    ~20 µs to build, and a sweep seldom varies these)."""
+    c = scenario.controller
+    key = (c.mass, scenario.plant.mass, c.kp1, c.kd, scenario.trajectory)
     got = _OFFSETS.get(key)
     if got is None:
         from ..control import make_controller
