@@ -3,9 +3,11 @@
 The periods of one region with one sub-step each and no possible crossing (the tight
 path of :func:`semidamp.sim.sampled.run_sampled`) make nearly all of a run. Calling
 :func:`~semidamp.batch.accum.interval` and :func:`~semidamp.batch.accum.row` for each
-of them costs about 100 ns a period (mostly the calls themselves: arrays passed, state
-read and written through memory). Here the state those two touch on an ordinary
-period is held in local variables, and each period is either
+of them cost 120–190 ns a period (measured by removing them from the loop, T = 1e-4 s:
+free motion, steady contact, λ > 0): ~75 ns each call, mostly the calls themselves
+(arrays passed and reference-counted, state read and written through memory); the
+loop without them 10–11 ns, the bare recursion with a constant law 6 ns. Here the state
+those two touch on an ordinary period is held in local variables, and each period is either
 
 - *plain*: the interval and the row change only running sums, maxima and the last
   values (the same operations as :mod:`~semidamp.batch.accum`, in the same order), or
