@@ -35,12 +35,19 @@ def unsupported(scenario) -> str | None:
     c = scenario.controller
     if c.period <= 0:
         return "continuous-time control (the continuous loop stays scalar)"
+    if c.kind != "paper":
+        return f"a baseline controller (controller.kind = {c.kind}): not in the batched kernel"
+    from ..control import believed_surface
+    x_b, _, unknown = believed_surface(scenario)
+    if unknown or x_b != 0.0:
+        return ("a surface the controller detects or believes elsewhere (controller.surface = "
+                f"{c.surface!r}): not in the batched kernel yet")
     if scenario.actuator.mode != "force":
         from .speed import unsupported as speed_unsupported
         return speed_unsupported(scenario)
     if scenario.estimator.method != "none":
         return f"a learner (estimator.method = {scenario.estimator.method}): not in the batched kernel yet"
-    if not scenario.sensor.ideal:
+    if not _ideal(scenario.sensor):
         return "a sensor model: not in the batched kernel yet"
     if scenario.environment.unilateral:
         return "a unilateral surface (a second guard): not in the batched kernel yet"
@@ -54,16 +61,45 @@ def parameters(scenario) -> np.ndarray:
     ----------
     scenario : Scenario
     """
-    from ..control import make_controller
     from .sampled import P_SIZE
     c, e, pl, s, i = scenario.controller, scenario.environment, scenario.plant, scenario.sim, scenario.initial
-    offset = make_controller(scenario).position.law(()).offset
+    offset = _offset(scenario)
     p = np.zeros(P_SIZE)
     p[:18] = (pl.mass, pl.friction, e.stiffness, e.damping, c.force_desired, c.kp2, c.bf, c.lam, c.bv_max,
               c.period, s.duration, i.position, i.velocity, s.divergence_limit, s.max_events, c.kp1, c.kd,
               len(offset))
     p[18:18 + len(offset)] = offset
     return p
+
+
+_OFFSETS: dict = {}
+_IDEAL: dict = {}
+
+
+def _ideal(sensor) -> bool:
+    """``sensor.ideal``, remembered per value (it walks every field: ~50 µs a call)."""
+    got = _IDEAL.get(sensor)
+    if got is None:
+        if len(_IDEAL) >= 4096:
+            _IDEAL.clear()
+        got = _IDEAL[sensor] = sensor.ideal
+    return got
+
+
+def _offset(scenario) -> tuple[float, ...]:
+    """The ascending offsets of p(t) in the free-motion law (eq. (3)), from the controller
+    :func:`~semidamp.control.make_controller` builds; remembered per (M, k_p1, k_d, x_d),
+    all that eq. (3)'s p(t) = M ẍ_d + k_p1 x_d + k_d ẋ_d reads (the controller costs
+    ~20 µs to build, and a sweep seldom varies these)."""
+    c = scenario.controller
+    key = (c.mass, scenario.plant.mass, c.kp1, c.kd, scenario.trajectory)
+    got = _OFFSETS.get(key)
+    if got is None:
+        from ..control import make_controller
+        if len(_OFFSETS) >= 4096:
+            _OFFSETS.clear()
+        got = _OFFSETS[key] = make_controller(scenario).position.law(()).offset
+    return got
 
 
 def _message(code: int, t: float, events: int, limit: float) -> str:
