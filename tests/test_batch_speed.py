@@ -21,10 +21,10 @@ from semidamp.analysis.metrics import METRIC_KEYS, RESOLUTION_KEYS
 pytest.importorskip("numba")
 from semidamp import batch  # noqa: E402
 from semidamp.batch import speed  # noqa: E402
+from tests.test_batch import _close as close  # noqa: E402  (the same 1e-9 rule)
 
 N = int(os.environ.get("BATCH_N", "60"))
 #: Every figure agrees to this relative error.
-REL = 1e-9
 BASES = ("ur10-balloon-semiactive", "ur10-balloon-bf50", "ur10-balloon-bf500", "ur10-plate-semiactive",
          "ur10-plate-bf1800", "ur10-balloon-semiactive-real", "ur10-plate-semiactive-real")
 _IDEAL = {"estimator.method": "none", "sensor.force_period": 0.0, "sensor.force_noise": 0.0,
@@ -80,9 +80,7 @@ def random_scenarios(n: int, seed: int = 16):
 
 
 def _close(got, ref) -> bool:
-    if ref is None or got is None or isinstance(ref, bool):
-        return got == ref
-    return math.isclose(got, ref, rel_tol=REL, abs_tol=0.0)
+    return close(None, got, ref)
 
 
 @pytest.fixture(scope="module")

@@ -9,8 +9,9 @@ import math
 from numba import njit
 
 from .held import held_coefficients, held_eval
+from .motion import HELD, fd
 
-__all__ = ["candidate", "locate", "root_of"]
+__all__ = ["candidate", "locate", "locate_with", "newton", "root_of"]
 
 T_TOL = 1e-15
 EPS = 2.220446049250313e-16
@@ -31,24 +32,16 @@ def candidate(s, x0, v0, a0, x1, v1, a1, dt):
 
 
 @njit(cache=True)
-def _fd(kind, sign, s, M, c, k, x0, v0, u, ta, t):
-    """(f, f') at t: kind 0 is (s·x, s·ẋ) (the guard), kind 1 (sign·s·ẋ, sign·s·ẍ) (its slope)."""
-    x, v, a = held_eval(M, c, k, x0, v0, u, t - ta)
-    if kind == 0:
-        return s * x, s * v
-    return sign * s * 1.0 * v, sign * s * 1.0 * a
-
-
-@njit(cache=True)
-def _newton(kind, sign, s, M, c, k, x0, v0, u, ta, a, b, fa, fb):
-    """``events._newton`` on the function of :func:`_fd`: root in [a, b], f(a) >= 0 > f(b)."""
+def newton(motion, args, kind, sign, a, b, fa, fb):
+    """``events._newton`` on :func:`~semidamp.batch.motion.fd` of ``motion`` (held-input
+    plant or speed-mode piece) with ``args``: root in [a, b], f(a) >= 0 > f(b)."""
     if fb == 0.0:
         return b
     if fa <= 0.0:
         return a
     t = b - fb * (b - a) / (fb - fa)
     for _ in range(100):
-        f, df = _fd(kind, sign, s, M, c, k, x0, v0, u, ta, t)
+        f, df = fd(motion, args, kind, sign, t)
         if f == 0.0:
             return t
         if f > 0.0:
@@ -69,15 +62,10 @@ def _newton(kind, sign, s, M, c, k, x0, v0, u, ta, a, b, fa, fb):
 
 
 @njit(cache=True)
-def _extremum(rising, s, M, c, k, x0, v0, u, ta, a, b, fa, fb):
-    sign = -1.0 if rising else 1.0
-    return _newton(1, sign, s, M, c, k, x0, v0, u, ta, a, b, sign * fa, sign * fb)
-
-
-@njit(cache=True)
-def locate(s, M, c, k, x0, v0, a0, x1, v1, a1, u, ta, tb):
+def locate_with(motion, args, s, x0, v0, a0, x1, v1, a1, ta, tb):
     """The crossing time [s] of x = 0 out of side s in [ta, tb], or NaN
-    (``first_crossing_between`` for the surface guard)."""
+    (``first_crossing_between`` for the surface guard), on ``motion`` with ``args`` (see
+    :mod:`~semidamp.batch.motion`) from (x0, ẋ0, ẍ0) at ta to (x1, ẋ1, ẍ1) at tb."""
     kind = candidate(s, x0, v0, a0, x1, v1, a1, tb - ta)
     if kind == 0:
         return math.nan
@@ -85,15 +73,22 @@ def locate(s, M, c, k, x0, v0, a0, x1, v1, a1, u, ta, tb):
     da, db = s * v0, s * v1
     if kind == 1:
         if ha <= 0.0 and da > 0.0:
-            tm = _extremum(False, s, M, c, k, x0, v0, u, ta, ta, tb, da, db) if db < 0.0 else ta
-            fa = ha if tm == ta else _fd(0, 1.0, s, M, c, k, x0, v0, u, ta, tm)[0]
-            return _newton(0, 1.0, s, M, c, k, x0, v0, u, ta, tm, tb, fa, hb)
-        return _newton(0, 1.0, s, M, c, k, x0, v0, u, ta, ta, tb, ha, hb)
-    tm = _extremum(True, s, M, c, k, x0, v0, u, ta, ta, tb, da, db)
-    hm = _fd(0, 1.0, s, M, c, k, x0, v0, u, ta, tm)[0]
+            tm = newton(motion, args, 1, 1.0, ta, tb, da, db) if db < 0.0 else ta
+            fa = ha if tm == ta else fd(motion, args, 0, 1.0, tm)[0]
+            return newton(motion, args, 0, 1.0, tm, tb, fa, hb)
+        return newton(motion, args, 0, 1.0, ta, tb, ha, hb)
+    tm = newton(motion, args, 1, -1.0, ta, tb, -da, -db)           # the extremum of s·x
+    hm = fd(motion, args, 0, 1.0, tm)[0]
     if hm >= 0.0:
         return math.nan
-    return _newton(0, 1.0, s, M, c, k, x0, v0, u, ta, ta, tm, ha, hm)
+    return newton(motion, args, 0, 1.0, ta, tm, ha, hm)
+
+
+@njit(cache=True)
+def locate(s, M, c, k, x0, v0, a0, x1, v1, a1, u, ta, tb):
+    """The crossing time [s] of x = 0 out of side s in [ta, tb], or NaN, for the
+    held-input plant M ẍ + c ẋ + k x = u (:func:`locate_with`)."""
+    return locate_with(HELD, (s, M, c, k, x0, v0, u, ta), s, x0, v0, a0, x1, v1, a1, ta, tb)
 
 
 @njit(cache=True)

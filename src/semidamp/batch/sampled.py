@@ -178,6 +178,13 @@ def _run(p, out, status):
     if fail == FAIL_NONE:
         A.interval(S, M, c, kk, ke, be, rt, rx, rv, t_end, x, v, ru, u, nd, h)
         A.row(S, stack, t_end, x, ke * x + be * v, M, c, kk, ke, be, rt, rx, rv, ru)
+    finish(S, stack, out, status, fail, t_fail, events)
+
+
+@njit(cache=True)
+def finish(S, stack, out, status, fail, t_fail, events):
+    """The figures into ``out`` and the run's status into ``status`` (:data:`ST_SIZE`
+    values: success, failure code, its time [s], events, fallback flag); both kernels."""
     A.finish(S, stack, out)
     status[0] = 1.0 if fail == FAIL_NONE else 0.0
     status[1] = fail

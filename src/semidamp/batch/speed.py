@@ -39,7 +39,7 @@ from ..estimation.base import HUGE, TINY, project_box
 from . import accum as A
 from .held import held_eval
 from .locate import candidate, root_of
-from .sampled import FAIL_CHATTER, FAIL_DIVERGED, FAIL_EVENTS, FAIL_NONE, P_SIZE, ST_SIZE, _law
+from .sampled import FAIL_CHATTER, FAIL_DIVERGED, FAIL_EVENTS, FAIL_NONE, P_SIZE, ST_SIZE, _law, finish
 from .speed_pieces import CONST, LAG, accel, advance, held_form, locate_piece, node_table, pieces
 
 __all__ = ["unsupported", "parameters", "run_speed", "run_speed_batch", "PS_SIZE"]
@@ -351,12 +351,7 @@ def _run(p, out, status):
     if fail == FAIL_NONE:
         _close(S, stack, R, t_end, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
     _end_phase(S)
-    A.finish(S, stack, out)
-    status[0] = 1.0 if fail == FAIL_NONE else 0.0
-    status[1] = fail
-    status[2] = t_fail
-    status[3] = events
-    status[4] = S[A.FALLBACK]
+    finish(S, stack, out, status, fail, t_fail, events)
 
 
 @njit(cache=True)

@@ -18,30 +18,10 @@ import math
 from numba import njit
 
 from . import accum as A
-from .locate import EPS, T_TOL, candidate
+from .locate import locate_with
+from .motion import CONST, LAG, PIECE, RAMP, accel, advance
 
 __all__ = ["CONST", "RAMP", "LAG", "advance", "accel", "pieces", "held_form", "node_table", "locate_piece"]
-
-CONST, RAMP, LAG = 0, 1, 2          # kinds of piece: ẋ = v; v̇ = ±a; τ v̇ = v_r − v
-
-
-@njit(cache=True)
-def advance(kind, x, v, w, dt, lag):
-    """(x, ẋ, ẍ) after dt [s] of one piece: ``sim.velocity.advance`` on floats."""
-    if kind == CONST:
-        return x + v * dt, v, 0.0
-    if kind == RAMP:
-        return x + v * dt + 0.5 * w * dt * dt, v + w * dt, w
-    e = math.exp(-dt / lag)
-    gap = v - w
-    v1 = w + gap * e
-    return x + w * dt + gap * lag * (1.0 - e), v1, (w - v1) / lag
-
-
-@njit(cache=True)
-def accel(kind, v, w, lag):
-    """ẍ [m/s²] of a piece at velocity v [m/s] (``sim.velocity._accel``)."""
-    return 0.0 if kind == CONST else (w if kind == RAMP else (w - v) / lag)
 
 
 @njit(cache=True)
@@ -64,65 +44,12 @@ def pieces(v, v_ref, lag, acc, dt):
 
 
 @njit(cache=True)
-def _fdp(which, sign, s, kind, x0, v0, w, lag, ta, t):
-    """(f, f') at t [s] on a piece that starts at (ta, x0, v0): which 0 is the guard
-    (s·x, s·ẋ), 1 its slope (sign·s·ẋ, sign·s·ẍ) (``events._refine``'s ``hboth``, ``fd``)."""
-    x, v, a = advance(kind, x0, v0, w, t - ta, lag)
-    if which == 0:
-        return s * x, s * v
-    return sign * s * 1.0 * v, sign * s * 1.0 * a
-
-
-@njit(cache=True)
-def _newtonp(which, sign, s, kind, x0, v0, w, lag, ta, a, b, fa, fb):
-    """``events._newton`` on :func:`_fdp`: the root in [a, b], f(a) >= 0 > f(b)."""
-    if fb == 0.0:
-        return b
-    if fa <= 0.0:
-        return a
-    t = b - fb * (b - a) / (fb - fa)
-    for _ in range(100):
-        f, df = _fdp(which, sign, s, kind, x0, v0, w, lag, ta, t)
-        if f == 0.0:
-            return t
-        if f > 0.0:
-            a = t
-        else:
-            b = t
-        step = f / df if df != 0.0 else math.inf
-        tol = T_TOL + 2 * EPS * abs(t)
-        if abs(step) <= tol:
-            return min(max(t - step, a), b)
-        t_new = t - step
-        if not (a < t_new < b):
-            t_new = 0.5 * (a + b)
-            if b - a <= tol:
-                return t_new
-        t = t_new
-    return t
-
-
-@njit(cache=True)
 def locate_piece(s, kind, x0, v0, a0, x1, v1, a1, w, lag, ta, tb):
     """The crossing time [s] of x = 0 out of side s in the piece [ta, tb], or NaN: the
-    rule of ``events.first_crossing_between`` on the piece's closed form, as the scalar
-    loop evaluates it (:func:`advance`), so the event times are its own to the bit."""
-    kc = candidate(s, x0, v0, a0, x1, v1, a1, tb - ta)
-    if kc == 0:
-        return math.nan
-    ha, hb = s * x0, s * x1
-    da, db = s * v0, s * v1
-    if kc == 1:
-        if ha <= 0.0 and da > 0.0:
-            tm = _newtonp(1, 1.0, s, kind, x0, v0, w, lag, ta, ta, tb, da, db) if db < 0.0 else ta
-            fa = ha if tm == ta else _fdp(0, 1.0, s, kind, x0, v0, w, lag, ta, tm)[0]
-            return _newtonp(0, 1.0, s, kind, x0, v0, w, lag, ta, tm, tb, fa, hb)
-        return _newtonp(0, 1.0, s, kind, x0, v0, w, lag, ta, ta, tb, ha, hb)
-    tm = _newtonp(1, -1.0, s, kind, x0, v0, w, lag, ta, ta, tb, -da, -db)
-    hm = _fdp(0, 1.0, s, kind, x0, v0, w, lag, ta, tm)[0]
-    if hm >= 0.0:
-        return math.nan
-    return _newtonp(0, 1.0, s, kind, x0, v0, w, lag, ta, ta, tm, ha, hm)
+    rule of ``events.first_crossing_between`` (:func:`~semidamp.batch.locate.locate_with`)
+    on the piece's closed form, as the scalar loop evaluates it (:func:`advance`), so the
+    event times are its own to the bit."""
+    return locate_with(PIECE, (s, float(kind), x0, v0, w, lag, ta, 0.0), s, x0, v0, a0, x1, v1, a1, ta, tb)
 
 
 @njit(cache=True)
