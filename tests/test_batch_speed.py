@@ -24,7 +24,6 @@ from semidamp.batch import speed  # noqa: E402
 from tests.test_batch import _close as close  # noqa: E402  (the same 1e-9 rule)
 
 N = int(os.environ.get("BATCH_N", "60"))
-#: Every figure agrees to this relative error.
 BASES = ("ur10-balloon-semiactive", "ur10-balloon-bf50", "ur10-balloon-bf500", "ur10-plate-semiactive",
          "ur10-plate-bf1800", "ur10-balloon-semiactive-real", "ur10-plate-semiactive-real")
 _IDEAL = {"estimator.method": "none", "sensor.force_period": 0.0, "sensor.force_noise": 0.0,

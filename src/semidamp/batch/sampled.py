@@ -140,13 +140,7 @@ def _run(p, out, status):
             ve = q3 * x + q4 * v + q5 * u
             xe = 0.0                                     # snapped onto the surface
             s0 = -s0
-            events += 1
-            if events >= max_events:
-                fail = FAIL_EVENTS
-            else:
-                stuck = stuck + 1 if te <= tc else 0
-                if stuck > _CHATTER:
-                    fail = FAIL_CHATTER
+            events, stuck, fail = count_event(events, stuck, max_events, te, tc)
             if te > tc:
                 A.interval(S, M, c, kk, ke, be, rt, rx, rv, te, xe, ve, ru, u, nd, h)
                 A.row(S, stack, te, xe, ke * xe + be * ve, M, c, kk, ke, be, rt, rx, rv, ru)
@@ -179,6 +173,18 @@ def _run(p, out, status):
         A.interval(S, M, c, kk, ke, be, rt, rx, rv, t_end, x, v, ru, u, nd, h)
         A.row(S, stack, t_end, x, ke * x + be * v, M, c, kk, ke, be, rt, rx, rv, ru)
     finish(S, stack, out, status, fail, t_fail, events)
+
+
+@njit(cache=True)
+def count_event(events, stuck, max_events, te, tc):
+    """One more event at te [s] after the step start tc [s]: (events, stuck, failure code)
+    by the scalar loop's rules (``sim.max_events``; more than ``_CHATTER`` events in a row
+    that do not advance time is chattering); both kernels."""
+    events += 1
+    if events >= max_events:
+        return events, stuck, FAIL_EVENTS
+    stuck = stuck + 1 if te <= tc else 0
+    return events, stuck, FAIL_CHATTER if stuck > _CHATTER else FAIL_NONE
 
 
 @njit(cache=True)

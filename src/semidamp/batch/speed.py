@@ -39,7 +39,7 @@ from ..estimation.base import HUGE, TINY, project_box
 from . import accum as A
 from .held import held_eval
 from .locate import candidate, root_of
-from .sampled import FAIL_CHATTER, FAIL_DIVERGED, FAIL_EVENTS, FAIL_NONE, P_SIZE, ST_SIZE, _law, finish
+from .sampled import FAIL_DIVERGED, FAIL_NONE, P_SIZE, ST_SIZE, _law, count_event, finish
 from .speed_pieces import CONST, LAG, accel, advance, held_form, locate_piece, node_table, pieces
 
 __all__ = ["unsupported", "parameters", "run_speed", "run_speed_batch", "PS_SIZE"]
@@ -50,7 +50,6 @@ __all__ = ["unsupported", "parameters", "run_speed", "run_speed_batch", "PS_SIZE
 #: p0_k, p0_b.
 PS_SIZE = P_SIZE + 13
 _MC, _LAG, _ACC, _DELAY, _VMAX, _AW, _EST, _EP, _KMIN, _K0, _B0, _P0K, _P0B = range(P_SIZE, P_SIZE + 13)
-_CHATTER = 3                             # sim.engine.CHATTER
 #: Peaks closer than this (relative) tie: see :func:`_tie`.
 TIE = 1e-12
 
@@ -320,13 +319,7 @@ def _run(p, out, status):
                 ve = advance(kind, x, v, w, te - tc, lag)[1]
                 xe = 0.0                         # snapped onto the surface
                 s0 = -s0
-                events += 1
-                if events >= max_events:
-                    fail = FAIL_EVENTS
-                else:
-                    stuck = stuck + 1 if te <= tc else 0
-                    if stuck > _CHATTER:
-                        fail = FAIL_CHATTER
+                events, stuck, fail = count_event(events, stuck, max_events, te, tc)
                 _close(S, stack, R, te, xe, ve, u, ke, be, nd_lag, nd_free, T, scratch)
                 A.event(S, s0 > 0.0, te, ve)
                 if fail != FAIL_NONE:
