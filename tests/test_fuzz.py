@@ -278,12 +278,7 @@ def test_run_on_the_simulated_robot_with_any_robot_settings(sets, flags, capsys)
     """``semidamp run --robot sim --fast`` with fuzzed ``robot.*`` keys, a few loop keys and
     the robot flags: a summary (exit 0, or 1/3 for a stop or a refusal), or one line
     and exit 2. 0.4 s of robot time: the approach and the touch."""
-    argv = ["run", "ur10-balloon-semiactive", "--robot", "sim", "--fast", "--json", "--quiet", "--duration", "0.4"]
-    for k, v in sets:
-        argv += ["--set", f"{k}={v}"]
-    for f, v in flags:
-        argv += [f, v]
-    _run_cli(argv, capsys)
+    _run_cli(_robot_argv("sim", "0.4", sets, flags), capsys)
 
 
 @profile(150, deadline_ms=3000)
@@ -292,9 +287,14 @@ def test_run_on_the_simulated_robot_with_any_robot_settings(sets, flags, capsys)
 def test_run_on_the_mujoco_twin_with_any_robot_settings(sets, flags, capsys):
     """The same on the MuJoCo UR10 twin (``--robot mujoco --fast``), 0.05 s."""
     pytest.importorskip("mujoco")
-    argv = ["run", "ur10-balloon-semiactive", "--robot", "mujoco", "--fast", "--json", "--quiet", "--duration", "0.05"]
+    _run_cli(_robot_argv("mujoco", "0.05", sets, flags), capsys)
+
+
+def _robot_argv(robot: str, duration: str, sets, flags) -> list[str]:
+    """``semidamp run`` on the balloon with ``--set`` pairs and extra flags."""
+    argv = ["run", "ur10-balloon-semiactive", "--robot", robot, "--fast", "--json", "--quiet", "--duration", duration]
     for k, v in sets:
         argv += ["--set", f"{k}={v}"]
     for f, v in flags:
         argv += [f, v]
-    _run_cli(argv, capsys)
+    return argv
