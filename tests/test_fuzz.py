@@ -298,3 +298,72 @@ def _robot_argv(robot: str, duration: str, sets, flags) -> list[str]:
     for f, v in flags:
         argv += [f, v]
     return argv
+
+
+# ---------------------------------------------------------------- sweep, tune and twin arguments
+RANGES = ["environment.stiffness=log:1e3:1e4", "environment.damping=0:40", "environment.stiffness=0:1e4:2",
+          "controller.bf=10,100", "controller.lam=log:0:1", "controller.bf=nan:1", "controller.bf=1:0",
+          "environment.stiffness=1e3:1e3", "nope.key=0:1", "controller.bf", "=0:1", "controller.bf=", "a=b:c",
+          "controller.bf=1e400:1e401", "controller.bf=-inf:0", "controller.bf=0:1:0", "controller.bf=0:1:-3"]
+SWEEP_FLAGS = {"--vary": RANGES, "--grid": RANGES, "--samples": ["0", "-1", "1", "2", "x", "1e3", ""],
+               "--seed": ["0", "-5", "nan", "1.5"], "--set": ["sim.duration=-1", "controller.bf=nan", "x=1", "=",
+                                                              "controller.kind=admittance", "sim.duration=0.005"],
+               "--metric": ["peak_force_N", "nope", ""], "--backend": ["batch", "scalar", "gpu"],
+               "--workers": ["0", "-1", "x"]}   # (no --scheduler: it would resolve a host name)
+TUNE_FLAGS = {"--uncertain": RANGES, "--free": RANGES, "--objective": ["settling", "peak", "rms", "speed", ""],
+              "--max-peak": ["1.2*force_desired", "force_desired", "0", "-3", "x*force_desired", "nan", "60"],
+              "--set": SWEEP_FLAGS["--set"], "--backend": SWEEP_FLAGS["--backend"], "--seed": SWEEP_FLAGS["--seed"]}
+TWIN_FLAGS = {"--set": SWEEP_FLAGS["--set"] + ["controller.kind=slow-approach", "robot.force_limit=1"],
+              "--duration": ["0", "-1", "nan", "1e308", "0.01", "x"]}
+
+
+def _flags(table):
+    opt = st.sampled_from(sorted(table))
+    return st.lists(opt.flatmap(lambda o: st.tuples(st.just(o), st.one_of(st.sampled_from(table[o]),
+                                                                          st.text(max_size=8)))), max_size=4)
+
+
+def _no_partial(out, code):
+    """A refusal (exit 2) leaves nothing; a result (0, or tune's 1: infeasible, said in the
+    file) is whole and loads."""
+    left = [p.name for p in out.parent.iterdir() if p.name.startswith(out.stem)]
+    if code not in (0, 1):
+        assert left == [], (code, left)
+    elif left:
+        assert left == [out.name], left
+        if out.suffix == ".toml":
+            sd.load_scenario(str(out))
+        else:
+            import pandas as pd
+            assert len(pd.read_csv(out) if out.suffix == ".csv" else pd.read_parquet(out)) > 0
+
+
+@profile(200, deadline_ms=4000)
+@given(flags=_flags(SWEEP_FLAGS), cmd=st.sampled_from(["sweep", "tune"]), fmt=st.sampled_from([".csv", ".parquet"]))
+def test_sweep_and_tune_arguments_run_or_are_one_line(flags, cmd, fmt, capsys, tmp_path_factory):
+    """``semidamp sweep`` and ``tune`` with fuzzed ranges, counts, seeds, backends and
+    worker counts, bounded work (a 5 ms run, tiny budgets given last): a result, or one
+    line and exit 2, with no partial output file."""
+    out = tmp_path_factory.mktemp(cmd) / ("out" + (fmt if cmd == "sweep" else ".toml"))
+    if cmd == "tune":
+        flags = [(o, v) for o, v in flags if o in TUNE_FLAGS] + [("--free", "controller.bf=100:1000"),
+                                                                 ("--uncertain", "environment.damping=0:40")]
+    argv = [cmd, "paper-fig5"]
+    for o, v in flags:
+        argv += [o, v]
+    argv += ["--set", "sim.duration=0.005", "--out", str(out), "--quiet"]
+    argv += ["--samples", "2"] if cmd == "sweep" else ["--budget", "1", "--samples", "1", "--validate", "1"]
+    if cmd == "sweep" and not any(o in ("--vary", "--grid") for o, _ in flags):
+        argv += ["--vary", "environment.stiffness=log:1e3:1e4"]
+    _no_partial(out, _run_cli(argv, capsys))
+
+
+@profile(60, deadline_ms=4000)
+@given(flags=_flags(TWIN_FLAGS))
+def test_twin_arguments_run_or_are_one_line(flags, capsys):
+    """``semidamp twin`` with fuzzed settings and durations (at most 0.02 s of twin time)."""
+    pytest.importorskip("mujoco")
+    argv = ["twin", "ur10-balloon-semiactive", "--json"]
+    for o, v in flags:
+        argv += [o, v]
+    _run_cli(argv + ["--set", "sim.duration=0.02", "--duration", "0.02"], capsys)

@@ -301,3 +301,18 @@ def test_a_long_ordinary_continuous_run_is_within_the_solver_budget():
     """paper-fig8 for 12 s (about 8.6e3 DOP853 steps, 8× the default run) still completes."""
     res = sd.simulate(sd.load_scenario("paper-fig8", {"sim.duration": 12.0}))
     assert res.success and res.t[-1] == 12.0
+
+
+@pytest.mark.parametrize("argv", [
+    ["sweep", "paper-fig5", "--vary", "environment.stiffness=log:1e3:1e4", "--samples", "2", "--seed", "-5"],
+    ["tune", "paper-fig5", "--uncertain", "environment.stiffness=log:1e3:1e4", "--free", "controller.bf=1:2",
+     "--seed", "-1", "--budget", "1"],
+    ["sweep", "paper-fig5", "--grid", "\x1e", "--samples", "2"],           # a control character echoed
+])
+def test_found_by_the_fuzz_a_negative_seed_and_an_unprintable_key_are_one_line(argv, capsys, tmp_path):
+    from semidamp.cli import main
+    out = tmp_path / "o.csv"
+    assert main(argv + ["--out", str(out), "--set", "sim.duration=0.005", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("semidamp: error: ") and len(err.strip().splitlines()) == 1, err
+    assert not out.exists()

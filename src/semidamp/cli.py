@@ -227,6 +227,12 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _printable(text: str) -> str:
+    """``text`` on one line: control and other unprintable characters (from the user's
+    own input, echoed in a message) as escapes, e.g. ``\\x1e``."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``semidamp`` console script; returns the exit status."""
     from .params import ParameterError
@@ -235,7 +241,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return args.func(args)
     except (ParameterError, UsageError) as exc:
-        print(f"semidamp: error: {exc}", file=sys.stderr)
+        print(f"semidamp: error: {_printable(str(exc))}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("semidamp: interrupted; nothing partial was written", file=sys.stderr)
@@ -245,7 +251,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_OK
     except OSError as exc:             # e.g. the disk filled up while writing (the write left nothing)
         where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
-        print(f"semidamp: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        print(f"semidamp: error: {_printable(f'{where}{exc.strerror or exc}')}", file=sys.stderr)
         return EXIT_FAILED_RUN
 
 

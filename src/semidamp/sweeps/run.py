@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..params import ParameterError, Scenario
-from .space import Range, grid_points, make_axis, make_range, sample_points
+from .space import Range, check_seed, grid_points, make_axis, make_range, sample_points
 from .table import COLUMNS, empty_columns, frame, store_row
 
 __all__ = ["sweep", "run_points", "prepare", "CHUNK"]
@@ -148,6 +148,7 @@ def prepare(scenario, *, vary=None, samples=None, grid=None, seed=0, overrides=N
         raise ParameterError("grid", list(grid), "give either vary (random samples) or grid, not both")
     if not vary and not grid:
         raise ParameterError("vary", None, "nothing to vary: give vary=... with samples=..., or grid=...")
+    seed = check_seed(seed)
     data, follows = _base(scenario, overrides)
     if vary:
         ranges = [make_range(k, v) for k, v in (vary.items() if isinstance(vary, Mapping) else

@@ -196,6 +196,14 @@ def make_axis(key: str, text) -> np.ndarray:
     return values
 
 
+def check_seed(seed) -> int:
+    """``seed`` as an int, or a :class:`ParameterError` naming it (a whole number >= 0, as
+    :func:`numpy.random.default_rng` and :class:`numpy.random.SeedSequence` take)."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ParameterError("seed", seed, "must be a whole number >= 0")
+    return int(seed)
+
+
 def sample_points(ranges: list[Range], samples: int, seed: int) -> np.ndarray:
     """``samples`` points of the box, uniform (or log-uniform) per key.
 

@@ -37,7 +37,7 @@ import numpy as np
 
 from ..params import ParameterError, Scenario
 from .search import PENALTY, feasibility_score, minimise
-from .space import Range, make_range, sample_points
+from .space import Range, check_seed, make_range, sample_points
 
 __all__ = ["tune", "TuneResult", "OBJECTIVES", "PENALTY", "parse_max_peak", "evaluate_points"]
 
@@ -312,7 +312,7 @@ def tune(scenario, uncertain: Mapping[str, Any], free: Mapping[str, Any], object
     both = {r.key for r in unc} & {r.key for r in fr}
     if both:
         raise ParameterError("free", sorted(both), "a key cannot be both free and uncertain")
-    budget, samples = _count("budget", budget, 1), _count("samples", samples, 1)
+    budget, samples, seed = _count("budget", budget, 1), _count("samples", samples, 1), check_seed(seed)
     validate, finalists = _count("validate", validate, 1), _count("finalists", finalists, 1)
     data, follows = _base(scenario, overrides)
     base = point_scenario(data, follows, [], [])
