@@ -1,5 +1,6 @@
 """The fault matrix of issue 13 on the sampled loop, the speed-mode loop and the robot
-runtime: no non-finite command, a finite force, and the stated policy (hold, stop, flag)."""
+runtime, on the simulated robot and on the MuJoCo twin: no non-finite command, a finite
+force, and the stated policy (hold, stop, flag)."""
 
 import math
 
@@ -33,12 +34,24 @@ def test_sensor_faults_in_the_simulated_loops(loop, fault, overrides):
         assert res.extras["sensor_dropouts"]["force"] > 0
 
 
+def _twin(scn):
+    pytest.importorskip("mujoco")
+    from semidamp.robot.axis import ContactAxis
+    from semidamp.twin.robot import MujocoRobot
+    rp = scn.robot
+    return MujocoRobot(scn, axis=ContactAxis(axis=rp.axis, surface=rp.surface, frame=rp.frame))
+
+
+#: The robots of the runtime's rows: the 1-DOF simulated robot and the MuJoCo UR10 twin.
+ROBOTS = {"sim": SimRobot, "twin": _twin}
+
+
 class Frozen(RobotWrapper):
     """The robot's readings freeze for ``n`` periods from period 100 (a dropped link: the
     same sample, the same timestamp), or turn NaN/inf."""
 
-    def __init__(self, scn, n=0, value=None):
-        super().__init__(SimRobot(scn))
+    def __init__(self, scn, n=0, value=None, robot="sim"):
+        super().__init__(ROBOTS[robot](scn))
         self.n, self.value, self.k, self.last, self.sent = n, value, 0, None, []
 
     def read(self):
@@ -56,12 +69,13 @@ class Frozen(RobotWrapper):
         self.robot.command_speed(twist, acceleration)
 
 
+@pytest.mark.parametrize("robot", ROBOTS)
 @pytest.mark.parametrize("n", [1, 2, 3, 5, 10, 20])
-def test_consecutive_dropouts_on_the_robot_are_held_then_stop_as_stale(n):
+def test_consecutive_dropouts_on_the_robot_are_held_then_stop_as_stale(n, robot):
     """Policy on a robot: up to stale_periods − 1 = 2 frozen readings are used as they
     are (held); the third stops the run (``stale``), with nothing sent after it."""
     scn = sd.load_scenario("ur10-balloon-semiactive", {"sim.duration": 2.0})
-    robot = Frozen(scn, n=n)
+    robot = Frozen(scn, n=n, robot=robot)
     with robot:
         s = run(scn, robot, stale_periods=3)
     assert all(math.isfinite(c) for tw in robot.sent for c in tw)
@@ -71,22 +85,24 @@ def test_consecutive_dropouts_on_the_robot_are_held_then_stop_as_stale(n):
         assert s.stopped_by == "stale" and s.periods == 99 + 2
 
 
+@pytest.mark.parametrize("robot", ROBOTS)
 @pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
-def test_non_finite_readings_on_the_robot_stop_before_anything_is_sent(value):
+def test_non_finite_readings_on_the_robot_stop_before_anything_is_sent(value, robot):
     scn = sd.load_scenario("ur10-balloon-semiactive", {"sim.duration": 2.0})
-    robot = Frozen(scn, value=value)
+    robot = Frozen(scn, value=value, robot=robot)
     with robot:
         s = run(scn, robot)
     assert s.stopped_by == "nonfinite" and s.periods == 99
     assert all(math.isfinite(c) for tw in robot.sent for c in tw)
 
 
+@pytest.mark.parametrize("robot", ROBOTS)
 @pytest.mark.parametrize("sigma", [0.1, 1.0, 5.0])
-def test_force_noise_on_the_robot_keeps_commands_finite_and_force_bounded(sigma):
+def test_force_noise_on_the_robot_keeps_commands_finite_and_force_bounded(sigma, robot):
     """The -real sensor with σ up to 5 N (half of F_d): the run completes or stops at the
     force limit (4·F_d here), never a non-finite command."""
     scn = sd.load_scenario("ur10-balloon-semiactive-real", {"sensor.force_noise": sigma, "sim.duration": 2.0})
-    robot = Frozen(scn)
+    robot = Frozen(scn, robot=robot)
     with robot:
         s = run(scn, robot, force_limit=40.0)
     assert s.stopped_by in ("duration", "force_limit")
@@ -155,9 +171,9 @@ def test_fast_force_bias_drift_drives_the_speed_mode_learner_to_its_floor(rate):
     assert sd.contact_metrics(res)["contact_losses"] > 0
 
 
-def _drifting_robot(rate):
+def _drifting_robot(rate, robot="sim"):
     scn = sd.load_scenario("ur10-balloon-semiactive", {"sim.duration": 2.0, "sensor.force_drift": rate})
-    robot = Frozen(scn)
+    robot = Frozen(scn, robot=robot)
     with robot:
         s = run(scn, robot, force_limit=40.0)
     assert all(math.isfinite(c) for tw in robot.sent for c in tw)
@@ -166,20 +182,29 @@ def _drifting_robot(rate):
 
 @pytest.fixture(scope="module")
 def undrifted_robot():
-    return _drifting_robot(0.0)
+    return {}
 
 
+@pytest.mark.parametrize("robot", ROBOTS)
 @pytest.mark.parametrize("rate", DRIFTS)
-def test_force_bias_drift_on_the_robot(rate, undrifted_robot):
-    """The robot runtime on the simulated robot, force limit 4·F_d: up to 1 N/s the run
-    completes with the peak below the undrifted one plus |r|·duration; at 5 N/s the
-    force limit stops it. Never a non-finite command."""
-    s, ref = _drifting_robot(rate), undrifted_robot
+def test_force_bias_drift_on_the_robot(rate, robot, undrifted_robot):
+    """The robot runtime, force limit 4·F_d: up to 1 N/s the run completes with the peak
+    below the undrifted one plus |r|·duration. At 5 N/s, on the simulated robot the force
+    limit stops it (the speed-mode learner is pulled to k_min and the force spikes); on the
+    twin, whose servos yield, +5 N/s completes (the reading runs ahead, the arm backs off:
+    peak 15 N) and −5 N/s ends in the twin's own protective stop (the arm presses on until a
+    servo lags its reference by 0.1 rad). Every stop is named; never a non-finite command."""
+    if robot not in undrifted_robot:
+        undrifted_robot[robot] = _drifting_robot(0.0, robot)
+    s, ref = _drifting_robot(rate, robot), undrifted_robot[robot]
     assert ref.stopped_by == "duration" and math.isfinite(s.max_force_N)
     if abs(rate) <= 1.0:
         assert s.stopped_by == "duration" and s.max_force_N <= ref.max_force_N + abs(rate) * 2.0
     else:
-        assert s.stopped_by == "force_limit"
+        expect = {"sim": {5.0: "force_limit", -5.0: "force_limit"},
+                  "twin": {5.0: "duration", -5.0: "protective_stop"}}[robot][rate]
+        assert s.stopped_by == expect
+        assert s.max_force_N <= 40.0 * 1.1 or s.stopped_by != "duration"
 
 
 def test_the_drift_stage_is_linear_in_time_and_constant_without_a_rate():
