@@ -316,3 +316,16 @@ def test_found_by_the_fuzz_a_negative_seed_and_an_unprintable_key_are_one_line(a
     err = capsys.readouterr().err
     assert err.startswith("semidamp: error: ") and len(err.strip().splitlines()) == 1, err
     assert not out.exists()
+
+
+def test_a_bench_grid_with_nothing_left_to_judge_is_one_line_and_writes_nothing(capsys, tmp_path):
+    """One case per loop class: the tuning split takes it, and the report had nothing to
+    judge (a traceback, after part of the output was written). Now refused up front."""
+    from semidamp.cli import main
+    out = tmp_path / "bench"
+    argv = ["bench-control", "--loops", "speed-125Hz", "--budget", "1", "--workers", "1", "--axis", "stiffness=1e3",
+            "--axis", "damping=2", "--axis", "speed=0.3", "--axis", "surface=known", "--out", str(out), "--quiet"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "no case to judge" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists() or list(out.iterdir()) == []

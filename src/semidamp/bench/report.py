@@ -350,12 +350,24 @@ def write_cases(result, path: Path) -> Path:
 
 
 def write_all(result, out: Path) -> dict:
-    """Every output into ``out`` (created); returns their paths."""
+    """Every output into ``out`` (created); returns their paths.
+
+    Everything is written into a temporary directory inside ``out`` first and moved into
+    place only when all of it was written, file by file (each an atomic rename): a failure
+    leaves ``out`` as it was. Other files in ``out`` (e.g. a subdirectory of another run)
+    are kept."""
+    import os
+    import tempfile
     out.mkdir(parents=True, exist_ok=True)
-    res = write_results(result.rows, out / "results")
-    ref = write_results(result.reference_rows, out / "reference")
-    cases = write_cases(result, out / "cases.csv")
-    figs = write_figures(result, out)
-    rep = write_report(result, out, results_path=res, figures=figs)
-    (out / "summary.json").write_text(json.dumps(summary(result), indent=1, default=str))
-    return {"report": rep, "results": res, "reference": ref, "cases": cases, "figures": figs}
+    with tempfile.TemporaryDirectory(prefix=".bench-control.", dir=out) as tmp:
+        t = Path(tmp)
+        res = write_results(result.rows, t / "results")
+        ref = write_results(result.reference_rows, t / "reference")
+        cases = write_cases(result, t / "cases.csv")
+        figs = write_figures(result, t)
+        rep = write_report(result, t, results_path=res, figures=figs)
+        (t / "summary.json").write_text(json.dumps(summary(result), indent=1, default=str))
+        for p in sorted(t.iterdir()):
+            os.replace(p, out / p.name)
+    return {"report": out / rep.name, "results": out / res.name, "reference": out / ref.name,
+            "cases": out / cases.name, "figures": [out / f.name for f in figs]}

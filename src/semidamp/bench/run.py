@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..params import ParameterError
 from .cases import CONTESTANTS, GRID, case_scenario, make_cases, split_cases
 from .goal import REFERENCE_BF, goal_met, references, winners
 from .tuning import tune_contestant, tuner_seed
@@ -134,7 +135,12 @@ def run_suite(grid=None, *, budget: int = 24, seed: int = 0, fraction: float = 0
     names = list(CONTESTANTS if contestants is None else contestants)
     cases = make_cases(grid, loops, seed=seed)
     loop_names = list(dict.fromkeys(c.loop for c in cases))
-    tune_cases, _ = split_cases(cases, fraction, seed=seed)
+    tune_cases, judged = split_cases(cases, fraction, seed=seed)
+    short = [lp for lp in loop_names if not any(c.loop == lp for c in judged)]
+    if short:
+        n = sum(c.loop == short[0] for c in cases)
+        raise ParameterError("grid", f"{n} case(s) in {short[0]}",
+                             "the tuning split leaves no case to judge: give at least 2 cases per loop class")
     tuning_ids = {c.id for c in tune_cases}
     out = SuiteResult()
     # spawned, not forked: the searches run in threads, and a fork while another thread holds a
