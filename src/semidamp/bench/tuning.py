@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..sweeps.space import Range
 from .cases import FORCE_DESIRED, SETTLE_WINDOW, Case, case_scenario
 
 __all__ = ["Dim", "SPACES", "Tuned", "own_values", "run_cost", "tune_contestant", "tuner_seed"]
@@ -55,18 +56,19 @@ class Dim:
     log: bool = True
     zero_below: float | None = None
 
+    @property
+    def range(self) -> Range:
+        """The same box as the tuner's :class:`~semidamp.sweeps.space.Range` (one home of the map)."""
+        return Range("", self.low, self.high, self.log)
+
     def value(self, u: float) -> float:
         """The parameter at ``u`` in [0, 1] (clipped)."""
-        u = min(max(float(u), 0.0), 1.0)
-        v = math.exp(math.log(self.low) + u * (math.log(self.high) - math.log(self.low))) if self.log \
-            else self.low + u * (self.high - self.low)
+        v = self.range.value(u)
         return 0.0 if self.zero_below is not None and v < self.zero_below else float(v)
 
     def unit(self, v: float) -> float:
         """The point of [0, 1] of the value ``v`` (clipped into [low, high]); inverse of :meth:`value`."""
-        v = min(max(float(v), self.low), self.high)
-        return (math.log(v) - math.log(self.low)) / (math.log(self.high) - math.log(self.low)) if self.log \
-            else (v - self.low) / (self.high - self.low)
+        return self.range.unit(v)
 
 
 #: Eq. (9)'s gains. b_v,max <= 1e4 N·s/m, the top of fixed damping's b_f range: beyond it the

@@ -62,6 +62,20 @@ class Range:
             return np.exp(a + (b - a) * u)
         return self.lo + (self.hi - self.lo) * u
 
+    def value(self, u: float) -> float:
+        """One value: :meth:`spread` of a scalar u, clipped to [0, 1], on floats."""
+        u = min(max(float(u), 0.0), 1.0)
+        if self.log:
+            return math.exp(math.log(self.lo) + u * (math.log(self.hi) - math.log(self.lo)))
+        return self.lo + u * (self.hi - self.lo)
+
+    def unit(self, v: float) -> float:
+        """The point of [0, 1] of the value ``v`` (clipped into [lo, hi]): inverse of :meth:`value`."""
+        v = min(max(float(v), self.lo), self.hi)
+        if self.log:
+            return (math.log(v) - math.log(self.lo)) / (math.log(self.hi) - math.log(self.lo))
+        return (v - self.lo) / (self.hi - self.lo)
+
 
 def check_key(key: str) -> str:
     """The key, if it names a numeric configuration field; else a ParameterError.

@@ -210,12 +210,7 @@ def _corners(ranges: list[Range]) -> np.ndarray:
 
 def _unit(ranges: list[Range], values) -> np.ndarray:
     """Inverse of :meth:`Range.spread` (clipped to the box)."""
-    out = []
-    for r, v in zip(ranges, values):
-        v = min(max(float(v), r.lo), r.hi)
-        out.append((math.log(v) - math.log(r.lo)) / (math.log(r.hi) - math.log(r.lo)) if r.log
-                   else (v - r.lo) / (r.hi - r.lo))
-    return np.array(out)
+    return np.array([r.unit(v) for r, v in zip(ranges, values)])
 
 
 def _spread(ranges: list[Range], z) -> np.ndarray:
