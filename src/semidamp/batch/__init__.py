@@ -47,7 +47,7 @@ def unsupported(scenario) -> str | None:
         return speed_unsupported(scenario)
     if scenario.estimator.method != "none":
         return f"a learner (estimator.method = {scenario.estimator.method}): not in the batched kernel yet"
-    if not _ideal(scenario.sensor):
+    if not scenario.sensor.ideal:
         return "a sensor model: not in the batched kernel yet"
     if scenario.environment.unilateral:
         return "a unilateral surface (a second guard): not in the batched kernel yet"
@@ -73,17 +73,6 @@ def parameters(scenario) -> np.ndarray:
 
 
 _OFFSETS: dict = {}
-_IDEAL: dict = {}
-
-
-def _ideal(sensor) -> bool:
-    """``sensor.ideal``, remembered per value (it walks every field: ~50 µs a call)."""
-    got = _IDEAL.get(sensor)
-    if got is None:
-        if len(_IDEAL) >= 4096:
-            _IDEAL.clear()
-        got = _IDEAL[sensor] = sensor.ideal
-    return got
 
 
 def _offset(scenario) -> tuple[float, ...]:

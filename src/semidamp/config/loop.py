@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from functools import cached_property
 
 from .validation import (MIN_PERIOD, ParameterError, check, check_at_least, check_bool, check_choice, check_integer,
                          check_nyquist, check_period)
@@ -222,9 +223,10 @@ class SensorParams:
             check_nyquist(f"sensor.{ch}_cutoff", getattr(self, f"{ch}_cutoff"),
                           getattr(self, f"{ch}_period") or control_period)
 
-    @property
+    @cached_property
     def ideal(self) -> bool:
-        """True when every channel returns the truth."""
+        """True when every channel returns the truth (computed once per instance: it walks
+        every field, and sweeps ask it per scenario)."""
         return all(getattr(self, f.name) == 0 for f in fields(self)
                    if f.name not in ("velocity_source", "seed")) and self.velocity_source == "measured"
 
