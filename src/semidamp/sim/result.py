@@ -15,6 +15,7 @@ import numpy as np
 
 from ..control.base import Law
 from ..results import Event, Log
+from .dop853 import Dop853Table
 from .linear import expm, spectral_radius2
 
 __all__ = ["Event", "Segment", "SimResult", "gauss_legendre", "assemble"]
@@ -76,6 +77,7 @@ class Segment:
     propagator: object | None = None
     _rho: float | None = field(default=None, init=False, repr=False, compare=False)
     _rows: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    _table: object = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def t0(self) -> float:
@@ -89,6 +91,14 @@ class Segment:
     def _interval(self, t: np.ndarray) -> np.ndarray:
         j = np.searchsorted(self.t, t, side="right") - 1
         return np.clip(j, 0, len(self.t) - 2 if len(self.t) > 1 else 0)
+
+    def dop853(self) -> Dop853Table | None:
+        """The dense output ``sol`` of a nonlinear segment as a
+        :class:`~semidamp.sim.dop853.Dop853Table` (built once; bit for bit ``sol``), or
+        None where it is not a DOP853 solution."""
+        if self._table is None:
+            self._table = (Dop853Table.from_solutions([self.sol]) if self.sol is not None else None) or False
+        return self._table or None
 
     def taylor_order(self, span: float) -> int | None:
         """Terms of the Taylor series of ``expm(A s)`` that reach rounding for |s| <= span [s].
@@ -116,7 +126,8 @@ class Segment:
         """x [m], ẋ [m/s] and the held input (or NaN) at arbitrary times [s] in the segment."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         if self.A is None:
-            y = np.asarray(self.sol(t)).reshape(2, -1)
+            tab = self.dop853()
+            y = tab(t).T if tab else np.asarray(self.sol(t)).reshape(2, -1)
             return y[0], y[1], np.full(t.shape, np.nan)
         j = self._interval(t)
         s = t - self.t[j]
