@@ -15,6 +15,7 @@ import numpy as np
 
 from .intervals import (NODES, PROBES, WEIGHTS, IntervalTable, best_on_intervals, brent_extrema, integrand,
                         law_gains, quadrature, split_integral, static_linear)
+from .odebatch import OdeBatch
 from .series import illinois, poly_eval, scalar_root, shifted_offset
 
 __all__ = ["DenseRefiner"]
@@ -39,9 +40,14 @@ class DenseRefiner:
     refined : bool
         True: extrema, crossings and integrals are exact to rounding (or to the ODE
         solver's tolerance on a nonlinear segment).
+    batch : bool
+        True: the DOP853 segments are refined together (:class:`OdeBatch`, bit for bit
+        the same figures); False keeps the segment-by-segment path (the reference of
+        ``benchmarks/bench_metrics_dense.py``).
     """
 
     refined = True
+    batch = True
 
     def __init__(self, log, segments) -> None:
         self.log = log
@@ -57,6 +63,18 @@ class DenseRefiner:
         self._len = lens
         self._t0 = np.array([s.t0 for s in segments])
         self._t1 = np.array([s.t1 for s in segments])
+        self._ode: OdeBatch | None | bool = None if self.batch else False
+
+    def _odes(self) -> OdeBatch | None:
+        """The DOP853 segments as one :class:`OdeBatch` (built once), or None."""
+        if self._ode is None:
+            self._ode = OdeBatch.build(self.segs) or False
+        return self._ode or None
+
+    def _batched(self, i: int) -> bool:
+        """True when segment i is refined with the others in :meth:`_odes`."""
+        ode = self._odes()
+        return ode is not None and ode.pos[i] >= 0
 
     def _table(self) -> IntervalTable:
         """The short linear segments as one :class:`IntervalTable` (built once)."""
@@ -117,6 +135,8 @@ class DenseRefiner:
     def _node_values(self, i):
         """Outputs at the Gauss–Legendre nodes of every interval of segment i, shape
         (5, n − 1): one row per node, so that reductions over nodes are contiguous."""
+        if i not in self._nodes and self._batched(i):
+            self._nodes.update(self._odes().node_values())
         if i not in self._nodes:
             seg = self.segs[i]
             n = len(seg.t)
@@ -165,6 +185,7 @@ class DenseRefiner:
         tlo, thi = log.t[prev], log.t[nxt]
         self._table()
         found = []                               # (peak ids, owner of each, t, sign·value)
+        ode = []                                 # the same, before the batched Brent searches
         uniq = np.unique(owners)
         for o in uniq[~self._short[uniq]]:
             seg = self.segs[o]
@@ -172,8 +193,13 @@ class DenseRefiner:
             lo, hi = np.maximum(tlo[ids], seg.t0), np.minimum(thi[ids], seg.t1)
             keep = hi >= lo
             ids, lo, hi = ids[keep], lo[keep], hi[keep]
-            if len(ids):
+            if len(ids) and self._batched(o):
+                ode.append((ids, np.full(len(ids), o), lo, hi))
+            elif len(ids):
                 found.append((ids, np.full(len(ids), o)) + self._segment_extrema(o, lo, hi, key[ids], sign[ids]))
+        if ode:
+            ids, own, lo, hi = (np.concatenate(parts) for parts in zip(*ode))
+            found.append((ids, own) + self._odes().brent_extrema(own, lo, hi, key[ids], sign[ids]))
         if self._short[uniq].any():
             found.append(self._table_extrema(owners, tlo, thi, key, sign))
         best_t, best_v = log.t[peak].astype(float), np.full(npk, -math.inf)
@@ -306,22 +332,20 @@ class DenseRefiner:
         log = self.log
         gx = log.command * log.xdot
         tab = self._table()
+        parts = {i: self._energy_parts(i, gx) for i, seg in enumerate(self.segs)
+                 if len(seg.t) >= 2 and not self._short[i]}
+        ode = self._odes()
+        done = ode.split_energy({i: parts[i][1] for i in parts if ode.pos[i] >= 0}) if ode is not None else {}
         for i, seg in enumerate(self.segs):
             n = len(seg.t)
             if n < 2 or self._short[i]:
                 continue
             dt = seg.t[1:] - seg.t[:-1]
             nv = self._node_values(i)
-            p = nv["command"] * nv["xdot"]
-            r = self.start[i]                    # a sign change among the ends and nodes
-            left, right = gx[r:r + n - 1], gx[r + 1:r + n]
-            hi = np.maximum(np.maximum(left, right), p.max(axis=0))
-            lo = np.minimum(np.minimum(left, right), p.min(axis=0))
-            plain = ~((hi > 0) & (lo < 0))
-            energy += float(np.dot(WEIGHTS @ np.abs(p) * dt, plain))
-            split = np.flatnonzero(~plain)
+            plain, split = parts[i]
+            energy += plain
             if len(split):
-                energy += self._split(i, split, "energy", fd, -math.inf)
+                energy += done[i] if i in done else self._split(i, split, "energy", fd, -math.inf)
             if sq is None or seg.t1 <= t_from:
                 continue
             e = nv["force"] - fd
@@ -339,6 +363,20 @@ class DenseRefiner:
             if sq is not None:
                 sq += sq_tab
         return energy, sq
+
+    def _energy_parts(self, i, gx) -> tuple[float, np.ndarray]:
+        """∫|F_c ẋ| dt [J] over the intervals of segment i where F_c ẋ keeps its sign
+        (among the ends and nodes), and the other intervals (to split)."""
+        seg, n = self.segs[i], len(self.segs[i].t)
+        dt = seg.t[1:] - seg.t[:-1]
+        nv = self._node_values(i)
+        p = nv["command"] * nv["xdot"]
+        r = self.start[i]
+        left, right = gx[r:r + n - 1], gx[r + 1:r + n]
+        hi = np.maximum(np.maximum(left, right), p.max(axis=0))
+        lo = np.minimum(np.minimum(left, right), p.min(axis=0))
+        plain = ~((hi > 0) & (lo < 0))
+        return float(np.dot(WEIGHTS @ np.abs(p) * dt, plain)), np.flatnonzero(~plain)
 
     def _table_integrals(self, tab, gx, fd, t_from) -> tuple[float, float]:
         """The two integrals over the intervals of the short segments, in one pass."""

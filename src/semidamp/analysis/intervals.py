@@ -20,7 +20,7 @@ import numpy as np
 
 from .series import bounded_min, poly_eval, poly_root, shifted_offset
 
-__all__ = ["IntervalTable", "SHORT", "best_on_intervals", "brent_extrema", "split_integral", "quadrature", "integrand", "static_linear", "law_gains"]
+__all__ = ["IntervalTable", "SHORT", "best_on_intervals", "brent_extrema", "best_brent", "split_integral", "quadrature", "integrand", "static_linear", "law_gains"]
 
 #: Segments with at most this many grid points go into the table.
 SHORT = 64
@@ -238,7 +238,7 @@ def split_integral(t0, dt, ser, kind: str, fd: float, t_from: float) -> float:
     return quadrature(cuts, dt, lambda rr, un: {k: poly_eval(ser[k][rr], un) for k in keys}, kind, fd)
 
 
-def quadrature(cuts, dt, values, kind: str, fd: float) -> float:
+def quadrature(cuts, dt, values, kind: str, fd: float, group=None):
     """Gauss–Legendre sum over the pieces between consecutive cuts of each interval.
 
     Parameters
@@ -254,11 +254,15 @@ def quadrature(cuts, dt, values, kind: str, fd: float) -> float:
         ``"energy"`` or ``"sqerr"``.
     fd : float
         F_d [N].
+    group : ndarray of int, optional
+        Nondecreasing group of each interval: then one sum per group, each over its
+        pieces in the same order as alone.
 
     Returns
     -------
-    float
-        The integral [J] or [N²·s].
+    float or list of float
+        The integral [J] or [N²·s] (one per group that has intervals, in order, with
+        ``group``).
     """
     rows = np.concatenate([c[0] for c in cuts])
     us = np.concatenate([c[1] for c in cuts])
@@ -271,7 +275,11 @@ def quadrature(cuts, dt, values, kind: str, fd: float) -> float:
     a, width, rr = a[keep], width[keep], rr[keep]
     un = a[:, None] + width[:, None] * NODES
     vals = integrand(kind, values(rr, un), fd)[0]
-    return float(((vals * WEIGHTS).sum(axis=1) * width * dt[rr]).sum())
+    terms = (vals * WEIGHTS).sum(axis=1) * width * dt[rr]
+    if group is None:
+        return float(terms.sum())
+    edges = np.searchsorted(group[rr], np.unique(group), side="left").tolist() + [len(rr)]
+    return [float(terms[a:b].sum()) for a, b in zip(edges[:-1], edges[1:])]
 
 
 def integrand(kind: str, d: dict, fd: float):
@@ -324,6 +332,25 @@ def brent_extrema(seg, ser, lo, hi, key, sign):
         for k in range(c.shape[1]):
             acc = acc * u + s * c[:, k]
         return acc
+    return best_brent(f, lo, hi)
+
+
+def best_brent(f, lo, hi) -> tuple[np.ndarray, np.ndarray]:
+    """The best of both ends and scipy's bounded Brent search (``xatol`` 1e-12·max(1, |hi|))
+    of many problems: (t, −f) where −f is largest, a tie going to lo, then to hi.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(t, idx) -> values``: the objectives (−sign·key) of problems ``idx`` at t.
+    lo, hi : ndarray, shape (M,)
+        Ranges [s].
+
+    Returns
+    -------
+    t, value : ndarray
+        The best instant [s] and −f there, per range.
+    """
     every = np.arange(len(lo))
     va, vb = -f(lo, every), -f(hi, every)
     out_t, out_v = np.where(vb > va, hi, lo), np.where(vb > va, vb, va)

@@ -157,20 +157,26 @@ def scalar_root(c: list, ua: float, ub: float) -> float | None:
     return u
 
 
-def illinois(f, a: np.ndarray, b: np.ndarray, fa: np.ndarray, fb: np.ndarray, max_iter: int = 200) -> np.ndarray:
+def illinois(f, a: np.ndarray, b: np.ndarray, fa: np.ndarray, fb: np.ndarray, max_iter: int = 200,
+             group: np.ndarray | None = None) -> np.ndarray:
     """Roots of f in the brackets [a, b] (fa·fb < 0) by the Illinois method (modified
     regula falsi; Dowell & Jarratt, BIT 11, 1971), all brackets at once.
 
     Parameters
     ----------
     f : callable
-        ``f(u) -> values`` for one point per bracket (arrays of shape (N,)).
+        ``f(u) -> values`` for one point per bracket (arrays of shape (N,)); with
+        ``group``, ``f(u, idx)`` for the brackets ``idx`` only.
     a, b : ndarray, shape (N,)
         Bracket ends.
     fa, fb : ndarray, shape (N,)
         f at the ends, of opposite signs.
     max_iter : int
         Iteration cap.
+    group : ndarray of int, shape (N,), optional
+        Independent problems: the brackets of a group stop together, when all of them
+        have converged, so that each group gets exactly what a call on it alone
+        would return. None: one group.
 
     Returns
     -------
@@ -179,17 +185,32 @@ def illinois(f, a: np.ndarray, b: np.ndarray, fa: np.ndarray, fb: np.ndarray, ma
     """
     a, b = np.array(a, dtype=float), np.array(b, dtype=float)
     fa, fb = np.array(fa, dtype=float), np.array(fb, dtype=float)
+    if group is None:
+        for _ in range(max_iter):
+            a, b, fa, fb, fc = _illinois_step(f, a, b, fa, fb)
+            if ((fc == 0.0) | (np.abs(b - a) <= U_TOL)).all():
+                break
+        return b
+    live = np.arange(len(a))
     for _ in range(max_iter):
-        with np.errstate(divide="ignore", invalid="ignore"):
-            c = (a * fb - b * fa) / (fb - fa)
-        c = np.where(np.isfinite(c), np.clip(c, np.minimum(a, b), np.maximum(a, b)), 0.5 * (a + b))
-        fc = np.asarray(f(c), dtype=float)
-        flip = fc * fb < 0
-        a, fa = np.where(flip, b, a), np.where(flip, fb, 0.5 * fa)
-        b, fb = c, fc
-        if ((fc == 0.0) | (np.abs(b - a) <= U_TOL)).all():
+        if not len(live):
             break
+        al, bl, fal, fbl, fc = _illinois_step(lambda u: f(u, live), a[live], b[live], fa[live], fb[live])
+        a[live], b[live], fa[live], fb[live] = al, bl, fal, fbl
+        open_ = ~((fc == 0.0) | (np.abs(bl - al) <= U_TOL))
+        live = live[np.isin(group[live], group[live][open_])]
     return b
+
+
+def _illinois_step(f, a, b, fa, fb):
+    """One Illinois step on every bracket: (a, b, fa, fb, f(new point))."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c = (a * fb - b * fa) / (fb - fa)
+    c = np.where(np.isfinite(c), np.clip(c, np.minimum(a, b), np.maximum(a, b)), 0.5 * (a + b))
+    fc = np.asarray(f(c), dtype=float)
+    flip = fc * fb < 0
+    a, fa = np.where(flip, b, a), np.where(flip, fb, 0.5 * fa)
+    return a, c, fa, fc, fc
 
 
 def shifted_offset(offset, t0: np.ndarray, dt: np.ndarray) -> np.ndarray:

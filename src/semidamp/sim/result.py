@@ -78,6 +78,9 @@ class Segment:
     _rho: float | None = field(default=None, init=False, repr=False, compare=False)
     _rows: dict = field(default_factory=dict, init=False, repr=False, compare=False)
     _table: object = field(default=None, init=False, repr=False, compare=False)
+    #: False: a nonlinear segment evaluates ``sol`` itself (scipy, one call per step
+    #: touched), the reference of ``benchmarks/bench_metrics_dense.py``.
+    tabled = True
 
     @property
     def t0(self) -> float:
@@ -96,6 +99,8 @@ class Segment:
         """The dense output ``sol`` of a nonlinear segment as a
         :class:`~semidamp.sim.dop853.Dop853Table` (built once; bit for bit ``sol``), or
         None where it is not a DOP853 solution."""
+        if not self.tabled:
+            return None
         if self._table is None:
             self._table = (Dop853Table.from_solutions([self.sol]) if self.sol is not None else None) or False
         return self._table or None
