@@ -50,3 +50,15 @@ def test_other_solutions_are_refused(nonlinear):
     assert Dop853Table.from_solutions([]) is None
     assert Dop853Table.from_solutions([object()]) is None
     assert Dop853Table.from_solutions([s.sol for s in nonlinear][::-1]) is None     # out of time order
+
+
+def test_a_pickled_segment_leaves_its_table_behind(nonlinear):
+    import pickle
+    seg = nonlinear[0]
+    t = np.linspace(seg.t0, seg.t1, 7)
+    want = seg.state(t)                          # builds the table
+    assert seg._table
+    back = pickle.loads(pickle.dumps(seg))
+    assert back._table is None
+    for a, b in zip(back.state(t), want):
+        np.testing.assert_array_equal(a, b)

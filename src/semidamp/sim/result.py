@@ -78,9 +78,7 @@ class Segment:
     _rho: float | None = field(default=None, init=False, repr=False, compare=False)
     _rows: dict = field(default_factory=dict, init=False, repr=False, compare=False)
     _table: object = field(default=None, init=False, repr=False, compare=False)
-    #: False: a nonlinear segment evaluates ``sol`` itself (scipy, one call per step
-    #: touched), the reference of ``benchmarks/bench_metrics_dense.py``.
-    tabled = True
+    tabled = True   #: False: :meth:`state` calls ``sol`` itself (the reference path of the benchmarks)
 
     @property
     def t0(self) -> float:
@@ -95,15 +93,15 @@ class Segment:
         j = np.searchsorted(self.t, t, side="right") - 1
         return np.clip(j, 0, len(self.t) - 2 if len(self.t) > 1 else 0)
 
+    def __getstate__(self) -> dict:
+        """Pickled without the cached :meth:`dop853` table (rebuilt from ``sol``)."""
+        return {**self.__dict__, "_table": None}
+
     def dop853(self) -> Dop853Table | None:
-        """The dense output ``sol`` of a nonlinear segment as a
-        :class:`~semidamp.sim.dop853.Dop853Table` (built once; bit for bit ``sol``), or
-        None where it is not a DOP853 solution."""
-        if not self.tabled:
-            return None
-        if self._table is None:
+        """``sol`` as a :class:`~semidamp.sim.dop853.Dop853Table` (cached; bit for bit ``sol``), or None."""
+        if self._table is None and self.tabled:
             self._table = (Dop853Table.from_solutions([self.sol]) if self.sol is not None else None) or False
-        return self._table or None
+        return (self._table or None) if self.tabled else None
 
     def taylor_order(self, span: float) -> int | None:
         """Terms of the Taylor series of ``expm(A s)`` that reach rounding for |s| <= span [s].
