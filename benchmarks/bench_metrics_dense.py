@@ -19,9 +19,7 @@ Run from the repository root: ``python -m benchmarks.bench_metrics_dense``.
 
 from __future__ import annotations
 
-import json
 import math
-from pathlib import Path
 
 import semidamp as sd
 from semidamp.analysis.dense import DenseRefiner
@@ -29,16 +27,27 @@ from semidamp.sim.result import Segment
 
 from ._common import print_table, sig
 
-ROOT = Path(__file__).resolve().parent.parent
 SLOW = ("continuous/1e+06/0/0.3/known", "slow-approach")
 
 
+#: The slow-approach values the tuner chose for the continuous class in the bench run of
+#: 2026-12-19 (docs/bench/continuous at 496e23b), pinned here so the case stays the same
+#: when those docs are regenerated.
+SLOW_PARAMS = {
+    "controller.bf": 15.21586909003721,
+    "controller.bv_max": 3751.0518494247494,
+    "controller.kp2": 68.70702604229797,
+    "controller.lam": 38339.63972370677,
+    "slow_approach.distance": 0.025732806232246844,
+    "slow_approach.speed": 0.039741767187562574,
+}
+
+
 def slow_scenario():
-    """The slow continuous bench case, with the tuned parameters of docs/bench/continuous."""
+    """The slow continuous bench case (:data:`SLOW`) with :data:`SLOW_PARAMS`."""
     from semidamp.bench.cases import case_scenario, make_cases
-    tuned = json.loads((ROOT / "docs/bench/continuous/summary.json").read_text())["tuned"]
     case = next(c for c in make_cases(loops=["continuous"]) if c.id == SLOW[0])
-    return case_scenario(case, SLOW[1], tuned[f"{SLOW[1]}@continuous"]["params"])
+    return case_scenario(case, SLOW[1], SLOW_PARAMS)
 
 
 def metrics(res, batched: bool) -> dict:
