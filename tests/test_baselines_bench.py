@@ -20,15 +20,15 @@ def tiny():
 
 def test_the_grid_split_and_offsets_are_seeded_and_stated():
     cases = make_cases()
-    assert len(cases) == 5 * 4 * 3 * (1 + 2 * 3)                # continuous has no unknown cases
+    assert len(cases) == 5 * 4 * 3 * 2 * 4                      # every loop class, known and unknown
     assert make_cases(seed=1) != cases and make_cases() == cases
     tune, ev = split_cases(cases)
-    assert len(tune) == round(0.25 * 60) + 3 * 30 and not {c.id for c in tune} & {c.id for c in ev}
+    assert len(tune) == 4 * 30 and not {c.id for c in tune} & {c.id for c in ev}
     assert split_cases(cases) == (tune, ev) and split_cases(cases, seed=1) != (tune, ev)
     unknown = [c.offset for c in cases if c.surface == "unknown"]
     assert all(abs(o) <= 0.005 for o in unknown) and len(set(unknown)) == len(unknown)
     assert all(c.offset == 0 for c in cases if c.surface == "known")
-    assert len(make_cases(QUICK_GRID)) == 4 + 3 * 8
+    assert len(make_cases(QUICK_GRID)) == 4 * 8
 
 
 def test_every_contestant_runs_every_case_with_tuned_parameters(tiny):

@@ -24,8 +24,7 @@ LOOPS = {
                                "sim.duration": 0.5}),
     "speed": ("ur10-balloon-bf500", {"sim.duration": 1.5}),
 }
-GRID = [(k, loop, s) for k in KINDS for loop in LOOPS for s in ("known", "unknown")
-        if not (loop == "continuous" and s == "unknown")]
+GRID = [(k, loop, s) for k in KINDS for loop in LOOPS for s in ("known", "unknown")]
 
 
 def _scenario(kind, loop, surface, **extra):

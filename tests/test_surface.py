@@ -10,7 +10,6 @@ import pytest
 import semidamp as sd
 from semidamp.control import (ContactDetector, DetectedController, Measurement, PositionController,
                               SemiActiveForceController, make_controller, make_loop)
-from semidamp.params import ParameterError
 from semidamp.trajectory import PolynomialTrajectory
 
 FD = 10.0
@@ -121,14 +120,6 @@ def test_release_and_recontact_in_a_bouncing_run():
             jump = abs(u[k] - free.evaluate(k * T, s["x"][k], s["xdot"][k], s["force"][k]))  # without the blend
             assert jump > 10.0
             assert np.max(np.abs(np.diff(u[k:k + n + 1]))) < 0.3 * jump      # spread over the blend
-
-
-def test_unknown_surface_needs_a_sampled_loop_with_a_one_line_error():
-    scn = _unknown(**{"controller.period": 0.0})
-    with pytest.raises(ParameterError, match=r"^controller\.surface='unknown': contact detection counts samples"):
-        make_controller(scn)
-    from semidamp.cli import main
-    assert main(["simulate", "paper-fig5", "--set", "controller.surface=unknown"]) == 2
 
 
 def test_a_wrong_belief_switches_at_the_believed_surface():

@@ -19,8 +19,9 @@ classes carry their own plant, gains, sensors and actuator:
 
 An unknown surface is ``controller.surface = "unknown"`` with the true surface at a
 seeded offset, uniform in ±5 mm of the nominal one (it matters to the slow approach,
-which slows before the nominal surface; detection is shift-invariant). The continuous
-class has no unknown cases: detection counts samples.
+which slows before the nominal surface; detection is shift-invariant). Every loop class
+has them: sampled loops detect by samples with a debounce, the continuous one at the
+located force crossings (:mod:`semidamp.sim.detect`).
 """
 
 from __future__ import annotations
@@ -137,8 +138,6 @@ def make_cases(grid: dict | None = None, loops=None, *, seed: int = 0) -> list[C
     out = []
     for loop in (LOOP_CLASSES if loops is None else loops):
         for k, b, v, s in itertools.product(grid["stiffness"], grid["damping"], grid["speed"], grid["surface"]):
-            if loop == "continuous" and s == "unknown":
-                continue                                 # detection needs a sampled loop
             case = Case(loop, float(k), float(b), float(v), s)
             h = _seed(f"{seed}:{case.id}")
             offset = float(np.random.default_rng(h).uniform(-UNKNOWN_OFFSET, UNKNOWN_OFFSET)) if s == "unknown" else 0.0

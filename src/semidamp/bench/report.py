@@ -265,13 +265,13 @@ def _paragraph(result) -> list[str]:
                  f"and pays in the time from start to settled force (median {_fmt(t_slow)} s against "
                  f"{_fmt(t_pap)} s for the paper's controller). ")
     unk = [d for d in cases.values() if d["paper"]["surface"] == "unknown"]
-    kn = [d for d in cases.values() if d["paper"]["surface"] == "known" and d["paper"]["loop"] != "continuous"]
+    kn = [d for d in cases.values() if d["paper"]["surface"] == "known"]
     if unk and kn:
         g_u = sum(d["paper"]["goal"] or d.get("paper-learning", {}).get("goal", False) for d in unk)
         g_k = sum(d["paper"]["goal"] or d.get("paper-learning", {}).get("goal", False) for d in kn)
         text += (f"With the surface unknown, x_fd = x_s + F_d/k̂ rests on the detected and fitted surface: the "
                  f"paper's controller meets the goal in {g_u} of {len(unk)} unknown-surface cases and {g_k} of "
-                 f"{len(kn)} known-surface sampled cases.")
+                 f"{len(kn)} known-surface cases.")
     return ["## Where semi-active damping helps, and where it does not", "", text, ""]
 
 
@@ -291,7 +291,8 @@ def write_report(result, out: Path, *, results_path: Path, figures) -> Path:
              f"{', '.join(dict.fromkeys(r['loop'] for r in result.rows))} (see `semidamp.bench.cases`). Every case "
              "starts 5 cm before the true surface at v_c and runs 1.5 s past the nominal touch; an unknown surface "
              "lies at a seeded offset in ±5 mm of the nominal one (`controller.surface = \"unknown\"`, detection "
-             "by force); the continuous class has no unknown cases (detection counts samples).",
+             "by force: at the located crossings of the thresholds in the continuous class, over samples with a "
+             "debounce in the others).",
              f"- **Tuning:** every controller, the paper's included, is tuned by the tuner of `semidamp tune`, "
              f"`{s['tuner']}` (a seeded Latin-hypercube start, then Nelder–Mead in the unit cube of the "
              f"controller's search box, `semidamp.bench.tuning.SPACES`), starting from the controller's own values, "

@@ -135,10 +135,14 @@ class SlowApproachParams:
 
 @dataclass(frozen=True)
 class DetectionParams:
-    """Contact detection by force when ``controller.surface = "unknown"`` (sampled loops).
+    """Contact detection by force when ``controller.surface = "unknown"``.
 
-    Contact is declared after ``debounce`` consecutive samples with F >= ``threshold``;
-    release after ``debounce`` consecutive samples with F <= ``release`` (hysteresis).
+    Sampled loops: contact is declared after ``debounce`` consecutive samples with
+    F >= ``threshold``; release after ``debounce`` consecutive samples with
+    F <= ``release`` (hysteresis). Continuous loops: at the located instant F reaches
+    ``threshold`` (or at the touch, when the jump b_e·ẋ reaches it) and falls to
+    ``release`` (or contact ends), with no debounce: the force they read is exact, so
+    there is no sampled noise to reject (:mod:`semidamp.control.detection`).
 
     Parameters
     ----------
@@ -147,10 +151,14 @@ class DetectionParams:
     release : float
         F_off [N], 0 <= F_off < F_on.
     debounce : int
-        Samples [>= 1] a condition must hold before it counts.
+        Samples [>= 1] a condition must hold before it counts (sampled loops; continuous
+        loops need none, see above).
     blend : int
         Samples [>= 1] over which the command moves from the contact law's value at the
-        release to the free-motion law's (no jump in the command).
+        release to the free-motion law's (no jump in the command; sampled loops).
+    blend_time : float
+        τ_b [s] > 0: the same return in continuous loops, a linear ramp of the difference
+        over τ_b (the default is 10 samples of 1 ms, the default ``blend``).
     p0_offset : float
         Prior variance [N²] > 0 of the fitted force offset c of F = k x + b ẋ + c (the
         learner with an unknown surface; its prior mean is 0: the latched surface).
@@ -161,6 +169,7 @@ class DetectionParams:
     debounce: int = 2
     blend: int = 10
     p0_offset: float = 100.0
+    blend_time: float = 0.01
 
     def __post_init__(self) -> None:
         check("detection", self, "threshold", gt=0.0)
@@ -171,3 +180,4 @@ class DetectionParams:
         check_integer("detection", self, "debounce", low=1, unit="samples")
         check_integer("detection", self, "blend", low=1, unit="samples")
         check("detection", self, "p0_offset", gt=0.0)
+        check("detection", self, "blend_time", gt=0.0)

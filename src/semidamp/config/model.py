@@ -109,8 +109,8 @@ class ControllerParams:
     surface : float or str
         Where the controller believes the surface is [m] (world frame, see
         ``environment.surface``; default 0: known, today's behaviour), or
-        ``"unknown"``: contact is detected by force (the ``detection`` section; needs a
-        sampled loop).
+        ``"unknown"``: contact is detected by force (the ``detection`` section; in
+        every loop).
     """
 
     mass: float | None = None

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-from ..params import ParameterError, Scenario
+from ..params import Scenario
 from .admittance import AdmittanceContact
 from .base import (CONTACT, FREE, Command, Controller, Guard, Law, Measurement, PiecewiseAffine,
                    PiecewiseController, StateBlock)
@@ -59,24 +59,17 @@ def make_controller(scenario: Scenario, *, stiffness: float | None = None):
     stiffness : float, optional
         k used for x_fd = x_s + F_d / k; defaults to the true ``environment.stiffness``.
 
-    Raises
-    ------
-    ParameterError
-        ``controller.surface = "unknown"`` in a continuous loop (detection counts samples).
     """
     c = scenario.controller
     k = scenario.environment.stiffness if stiffness is None else stiffness
     x_b, x_e, unknown = believed_surface(scenario)
-    if unknown and not c.period > 0:
-        raise ParameterError("controller.surface", c.surface, "contact detection counts samples: "
-                             "needs a sampled loop (controller.period > 0)")
     # unknown: the contact law waits at the true surface (x = 0, where the detector will latch
     # it) until detection places it; that is also where its modes are described for analysis
     free, contact = KINDS[c.kind](scenario, stiffness=k, surface=0.0 if unknown else x_b, expected=x_e)
     if unknown:
         d = scenario.detection
         return DetectedController(free, contact, ContactDetector(d.threshold, d.release, d.debounce),
-                                  blend=d.blend, nominal=0.0, stiffness=k)
+                                  blend=d.blend, nominal=0.0, stiffness=k, blend_time=d.blend_time)
     if c.kind == "paper" and x_b == 0.0:
         return HybridController(free, contact)                          # eqs. (3), (9) as the paper
     return switched(free, contact, x_b)

@@ -16,14 +16,28 @@ motion without a jump in the command: at the release sample it sends the contact
 value, then F_c = F_c,free + Δ (1 − j/N) over N = ``blend`` samples, Δ the difference of
 the two laws at the release. At contact it switches at once, as eq. (3) does at x = 0.
 
-Detection counts samples, so it runs in sampled loops only; the modes themselves are
-described (``guards()``, ``law()``: the same laws switched at x = 0, the true surface, where
-the detector latches it up to one sample's travel) for the stability analysis.
+In continuous time (``controller.period = 0``) the same decisions are events located by
+the one event engine (:mod:`semidamp.sim.detect`), and the controller takes them through
+:meth:`DetectedController.declare`: contact where F reaches F_on (or at the touch, when the
+jump b_e·v there reaches it), release where F falls to F_off (or where the contact ends),
+the latch x_l at the last upward crossing of F_off (or the touch). Debounce 0: the
+continuous loop's controller reads the force exactly (noise reaches only the estimator),
+so a crossing of F_on is a contact, never a spike of sampled noise, which is all a debounce
+rejects; a debounce time would only delay the decision. Hysteresis stays: it keeps a
+force resting near one threshold from switching back and forth. The blend over N samples
+becomes a linear ramp over ``blend_time`` τ_b: F_c = F_c,free + Δ (1 − (t − t_r)/τ_b) for
+t_r <= t < t_r + τ_b (``mode_law``; the loop ends the ramp by a timed stop at t_r + τ_b).
+
+The modes themselves are described (``guards()``, ``law()``: the same laws switched at
+x = 0, the true surface, where the detector latches it up to one sample's travel) for the
+stability analysis.
 """
 
 from __future__ import annotations
 
-from .base import Command, Measurement
+import math
+
+from .base import Command, Law, Measurement
 from .stateful import compile_law, region_advance, region_output, region_signs
 from .switched import switched
 
@@ -87,6 +101,18 @@ class ContactDetector:
             self.count = 0
         return None
 
+    def declare(self, t: float, kind: str, x: float) -> None:
+        """A decision located in continuous time (no debounce, see the module): ``kind`` is
+        ``"contact"`` (latching :attr:`quiet_x`, or x without one) or ``"release"``."""
+        self.count = 0
+        self.in_contact = kind == "contact"
+        if self.in_contact:
+            if self.latched is None:
+                self.latched = self.quiet_x if self.quiet_x is not None else x
+        else:
+            self.quiet_x = x
+        self.events.append((t, kind, x))
+
 
 class DetectedController:
     """A free and a contact law switched by :class:`ContactDetector` (see the module).
@@ -101,6 +127,8 @@ class DetectedController:
     detector : ContactDetector
     blend : int
         N, samples over which the command returns to the free law after a release.
+    blend_time : float
+        τ_b [s], the same return in continuous time (a linear ramp, see the module).
     nominal : float
         The surface [m] the description (``guards``/``law``) is switched at (0: the true
         surface, as ``make_controller`` builds it).
@@ -109,9 +137,9 @@ class DetectedController:
     """
 
     def __init__(self, free, contact, detector: ContactDetector, *, blend: int = 10, nominal: float = 0.0,
-                 stiffness: float = 1e4) -> None:
+                 stiffness: float = 1e4, blend_time: float = 0.01) -> None:
         self.position, self.force, self.detector = free, contact, detector
-        self.blend = int(blend)
+        self.blend, self.blend_time = int(blend), float(blend_time)
         self.description = switched(free, contact, nominal)
         self.state_size = getattr(contact, "state_size", 0)
         self.fit = None
@@ -142,6 +170,7 @@ class DetectedController:
         self._xi = [0.0] * self.state_size
         self._k = self._k0
         self._blend_left, self._delta = 0, 0.0
+        self._ramp: tuple[float, float] | None = None     # continuous time: (t_r [s], Δ [N])
         self._cache: dict = {}
 
     @property
@@ -190,6 +219,65 @@ class DetectedController:
             c.set_stiffness(self._k)
         self._cache = {}
 
+    def _contacted(self) -> None:
+        """At a declared contact: the learner measures from the latch, the contact law is
+        placed at x_s, and no blend runs (the switch to contact is immediate, as eq. 3's)."""
+        if self.fit is not None:
+            self.fit.start(self.detector.latched)
+        self._place()
+        self._blend_left, self._ramp = 0, None
+
+    # ---- continuous time: decisions located as events (semidamp.sim.detect) ----
+    def mode_guards(self):
+        """The switching surfaces of the detected mode's law (the contact law's in
+        contact, else the free law's): what the continuous loop switches on."""
+        return self.force.guards() if self.detector.in_contact else self.position.guards()
+
+    def mode_law(self, signs) -> Law:
+        """The detected mode's law in the region ``signs`` of :meth:`mode_guards` (extra
+        trailing signs are ignored), read from the description; in free motion during a
+        blend, with the ramp Δ (1 − (t − t_r)/τ_b) added to p(t)."""
+        nf, nc = len(self.position.guards()), len(self.force.guards())
+        if self.detector.in_contact:
+            return self.description.law((1,) * (1 + nf) + tuple(signs[:nc]))
+        law = self.description.law((-1,) + tuple(signs[:nf]) + (1,) * nc)
+        if self._ramp is None:
+            return law
+        t_r, delta = self._ramp
+        ramp = (delta * (1.0 + t_r / self.blend_time), -delta / self.blend_time)      # Δ (1 − (t − t_r)/τ_b)
+        p = list(law.offset) + [0.0] * max(0, 2 - len(law.offset))
+        return law._replace(offset=(p[0] + ramp[0], p[1] + ramp[1]) + tuple(p[2:]))
+
+    @property
+    def blend_end(self) -> float:
+        """t_r + τ_b [s] of the running ramp (inf when none runs)."""
+        return math.inf if self._ramp is None else self._ramp[0] + self.blend_time
+
+    def end_blend(self) -> None:
+        """The ramp is over (the continuous loop's timed stop at :attr:`blend_end`)."""
+        self._ramp = None
+
+    def declare(self, t: float, kind: str, x: float, xdot: float = 0.0, force: float = 0.0, xi=()) -> None:
+        """A contact or release located in continuous time at (t [s], x [m], ẋ [m/s],
+        F [N]) with the internal state ξ: the detector's decision, then, at a contact,
+        the contact law placed at x_s; at a release, the ramp from the contact law's
+        value (Δ = its F_c − the free law's F_c at that instant)."""
+        self.detector.declare(t, kind, x)
+        if kind == "contact":
+            self._contacted()
+            return
+        fg, cg = self.position.guards(), self.force.guards()
+        xi = tuple(float(v) for v in xi)
+
+        def value(law):
+            u = law.evaluate(t, x, xdot, force)
+            if law.state is not None:
+                u += sum(c * s for c, s in zip(law.state.C, xi))          # + C ξ
+            return u
+        u_contact = value(self.description.law((1,) * (1 + len(fg)) + region_signs(cg, x, xdot)))
+        u_free = value(self.description.law((-1,) + region_signs(fg, x, xdot) + (1,) * len(cg)))
+        self._ramp = (float(t), u_contact - u_free)
+
     def _compiled(self, which, law_of, guards, x, xdot, idle):
         signs = region_signs(guards, x, xdot)
         key = (which, signs)
@@ -214,10 +302,7 @@ class DetectedController:
         event = self.detector.update(t, x, force)
         xi = self._xi
         if event == "contact":
-            if self.fit is not None:
-                self.fit.start(self.detector.latched)
-            self._place()
-            self._blend_left = 0
+            self._contacted()
         if self.detector.in_contact:
             region = self._contact(x, xdot)
             u, mode, bv = region_output(region, xi, t, x, xdot, force)

@@ -5,7 +5,10 @@ The closed loop is piecewise: each region of the guard signs has one control
 region when λ = 0) are solved exactly by matrix exponentials on a grid finer than a
 quarter of the fastest time scale; regions with b_v = λ|x − x_fd| are integrated with
 DOP853 at ``sim.rtol``/``sim.atol``. Guard crossings are located on the dense solution
-(see :mod:`semidamp.sim.events`) and the solution restarts on the other side.
+(see :mod:`semidamp.sim.events`) and the solution restarts on the other side. With an
+unknown surface (a :class:`~semidamp.control.detection.DetectedController`) the
+controller's modes switch at force thresholds located the same way
+(:mod:`semidamp.sim.detect`).
 """
 
 from __future__ import annotations
@@ -16,7 +19,9 @@ import numpy as np
 
 from ..closedloop import continuous_matrix, region_accel
 from ..control.base import Law, PiecewiseAffine
+from ..control.detection import DetectedController
 from .common import diverged, too_many_rows, too_many_steps
+from .detect import EventDetection
 from .engine import Switching
 from .linear import expm, power_orbit, spectral_radius2
 from .result import Event, Segment
@@ -183,14 +188,19 @@ def run_continuous(scenario, controller, contact, plant, learning, noise) -> tup
     sim = scenario.sim
     t, t_end = 0.0, sim.duration
     x, v = scenario.initial.position, scenario.initial.velocity
-    sw = Switching(contact, controller.guards(), x, v, learning, sim.max_events, sim.divergence_limit)
+    det = EventDetection(controller) if isinstance(controller, DetectedController) else None
+    guards_of, law_of = (controller.guards, controller.law) if det is None else (det.guards, det.law)
+    sw = Switching(contact, controller.guards() if det is None else controller.mode_guards(), x, v, learning,
+                   sim.max_events, sim.divergence_limit)
     segments: list[Segment] = []
     xi = None
+    if det is not None:
+        det.start(sw, t, x, v, controller.internal_state())
 
     def learn(t, x, v):
         ke, be = sw.piece()
         learning.sample(t, x, v, ke * x + be * v + noise())
-        sw.regroup(controller.guards(), x, v)
+        sw.regroup(guards_of(), x, v)
 
     if learning.active and sw.in_contact:   # starts in contact
         learning.start(t)
@@ -198,8 +208,8 @@ def run_continuous(scenario, controller, contact, plant, learning, noise) -> tup
     rows = 0.0                                   # output samples so far (the stated work limit)
     steps = 0.0                                  # DOP853 steps so far, at least (the stated work limit)
     while True:
-        t_stop = min(learning.next, t_end)
-        law = controller.law(sw.controller_signs())
+        t_stop = min(learning.next, t_end) if det is None else min(learning.next, t_end, det.stop)
+        law = law_of(sw.controller_signs())
         ke, be = sw.piece()
         in_contact = sw.in_contact
         if law.linear:
@@ -237,6 +247,10 @@ def run_continuous(scenario, controller, contact, plant, learning, noise) -> tup
             t, x, v = float(grid[-1]), float(Z[-1, 0]), float(Z[-1, 1])
             if t >= t_end:
                 break
+            if det is not None and t >= det.stop:   # the ramp after a release is over
+                controller.end_blend()
+                if not learning.due(t):
+                    continue
             if sw.in_contact:                    # an estimator sample in contact
                 learn(t, x, v)
             else:
@@ -248,6 +262,8 @@ def run_continuous(scenario, controller, contact, plant, learning, noise) -> tup
         if fail:
             return segments, sw.events, False, fail
         t, x, v = te, xe, ve
+        if det is not None:
+            det.event(sw, te, xe, ve, () if xi is None else xi)
         if t >= t_end:
             break
         if sw.events[-1].kind == "contact" and learning.active and learning.due(te):
