@@ -29,8 +29,8 @@ becomes a linear ramp over ``blend_time`` τ_b: F_c = F_c,free + Δ (1 − (t �
 t_r <= t < t_r + τ_b (``mode_law``; the loop ends the ramp by a timed stop at t_r + τ_b).
 
 The modes themselves are described (``guards()``, ``law()``: the same laws switched at
-x = 0, the true surface, where the detector latches it up to one sample's travel) for the
-stability analysis.
+x = 0, the true surface, where the detector latches it up to one sample's travel, or F_off/k_e
+in continuous time) for the stability analysis.
 """
 
 from __future__ import annotations
