@@ -202,3 +202,21 @@ def test_the_known_surface_loop_ignores_detection():
     ctrl, res = _run(scn)
     assert not hasattr(ctrl, "detector") and not [e for e in res.events if e.kind.startswith("F_")]
     assert math.isfinite(sd.contact_metrics(res)["peak_force_N"])
+
+
+def test_the_learner_fits_stiffness_and_offset_in_continuous_time():
+    """OffsetLS gated on the detected contact, fed at the estimator's samples: x_s and k̂ as
+    in the sampled loops (tests/test_surface.py), F_d reached."""
+    from semidamp.control import make_loop
+    o = {"estimator.method": "ls", "controller.surface": "unknown", "controller.period": 0.0,
+         "environment.surface": -0.003, "trajectory.kind": "constant_velocity", "trajectory.start": X0,
+         "trajectory.velocity": 0.05, "initial.position": X0, "initial.velocity": 0.05, "sim.duration": 0.5}
+    scn = sd.load_scenario("paper-fig8-learning", o)
+    loop = make_loop(scn)
+    res = sd.simulate(scn, controller=loop.controller)
+    ctrl = loop.controller
+    assert res.success and ctrl.fit.estimate.n_updates > 100
+    assert abs(ctrl.surface) < 1e-6                                # plant frame: the true surface is x = 0
+    assert res.k_hat[-1] == pytest.approx(scn.environment.stiffness, rel=0.01)
+    assert res.x_fd[-1] == pytest.approx(scn.x_fd, rel=0.01)
+    assert sd.contact_metrics(res)["final_force_N"] == pytest.approx(scn.controller.force_desired, rel=0.01)
