@@ -25,6 +25,7 @@ bench: $(STAMP)
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_loops
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_metrics
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_metrics_dense
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_continuous_corners
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_startup
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_propagate
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_runner
