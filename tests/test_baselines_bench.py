@@ -64,11 +64,11 @@ def test_every_contestant_is_tuned_by_the_tuners_minimise_with_the_same_budget(m
         calls.append((p, budget))
         return real_minimise(score, p, budget, rng, start, **kw)
 
-    def run_rows(tasks, pool=None):
+    def run_rows(tasks, pool=None, done=None):
         tasks = list(tasks)
         for name, _, _ in tasks:
             runs[name] = runs.get(name, 0) + 1
-        return real_rows(tasks, pool)
+        return real_rows(tasks, pool, done)
     monkeypatch.setattr(search, "minimise", minimise)
     monkeypatch.setattr(run_mod, "run_rows", run_rows)
     grid = {**TINY, "surface": ("known",), "stiffness": (1e3, 1e4), "damping": (2.0, 20.0)}
@@ -81,6 +81,17 @@ def test_every_contestant_is_tuned_by_the_tuners_minimise_with_the_same_budget(m
         scored = len(res.tuned[(name, "speed-125Hz")].history)
         assert scored == 8                                          # 8 distinct candidates, each on every tuning case
         assert runs[name] == scored * n_tune + 4 + (4 if name == "fixed-damping" else 0)   # + evaluation (+ ref)
+
+
+def test_the_progress_bar_counts_every_run_of_the_suite(capsys):
+    import re
+    grid = {**TINY, "surface": ("known",), "stiffness": (1e3, 1e4)}
+    res = run_suite(grid, budget=3, loops=["speed-125Hz"], contestants=["paper", "fixed-damping"],
+                    reference_bf=(100.0,), progress=True)
+    made = len(res.rows) + len(res.reference_rows) + sum(len(d.history) for d in res.tuned.values()) * \
+        res.settings["tuning_cases"]
+    last = re.findall(r"(\d+)/(\d+) \[", capsys.readouterr().err)[-1]
+    assert int(last[0]) == int(last[1]) == made                     # the total was right and reached
 
 
 def test_dims_map_the_unit_cube_onto_the_box():

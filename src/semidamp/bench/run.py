@@ -66,12 +66,16 @@ def evaluate(task) -> dict:
     return row
 
 
-def run_rows(tasks, pool=None) -> list[dict]:
-    """Rows of many tasks, in order (on ``pool``, a ``concurrent.futures`` executor, if given)."""
+def run_rows(tasks, pool=None, done=None) -> list[dict]:
+    """Rows of many tasks, in order (on ``pool``, a ``concurrent.futures`` executor, if given);
+    ``done()``, if given, is called once per finished row (a progress bar's tick)."""
     tasks = list(tasks)
-    if pool is None or len(tasks) < 2:
-        return [evaluate(t) for t in tasks]
-    return list(pool.map(evaluate, tasks))
+    rows = []
+    for row in (map(evaluate, tasks) if pool is None or len(tasks) < 2 else pool.map(evaluate, tasks)):
+        rows.append(row)
+        if done is not None:
+            done()
+    return rows
 
 
 @dataclass
@@ -129,7 +133,7 @@ def run_suite(grid=None, *, budget: int = 24, seed: int = 0, fraction: float = 0
     reference_bf : sequence of float
         The fixed-damping reference scan's b_f [N·s/m].
     progress : bool
-        One line per stage on stderr.
+        A progress bar over every run, and one line per stage, on stderr.
     """
     t0 = time.perf_counter()
     names = list(CONTESTANTS if contestants is None else contestants)
@@ -143,6 +147,13 @@ def run_suite(grid=None, *, budget: int = 24, seed: int = 0, fraction: float = 0
                              "the tuning split leaves no case to judge: give at least 2 cases per loop class")
     tuning_ids = {c.id for c in tune_cases}
     out = SuiteResult()
+    bar = None
+    if progress:                       # every run of the suite: each search scores exactly its budget
+        from tqdm import tqdm
+        n_runs = sum(budget * sum(c.loop == loop for c in tune_cases) for loop in loop_names for _ in names)
+        n_runs += len(cases) * (len(names) + len(reference_bf))        # evaluation, the reference scan
+        bar = tqdm(total=n_runs, unit="run", file=sys.stderr, dynamic_ncols=True, desc="bench-control")
+    tick = None if bar is None else (lambda: bar.update(1))
     # spawned, not forked: the searches run in threads, and a fork while another thread holds a
     # lock (an import, the executor's own) leaves a worker deadlocked
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) \
@@ -150,7 +161,7 @@ def run_suite(grid=None, *, budget: int = 24, seed: int = 0, fraction: float = 0
     try:
         def tune(name, loop):
             tc = [c for c in tune_cases if c.loop == loop]
-            d = tune_contestant(name, loop, tc, lambda tasks: run_rows(tasks, pool), budget=budget,
+            d = tune_contestant(name, loop, tc, lambda tasks: run_rows(tasks, pool, tick), budget=budget,
                                 seed=tuner_seed(seed, name, loop))
             _say(progress, f"tuned {name} for {loop} on {len(tc)} cases, {len(d.history)} candidates "
                            f"(cost {d.cost:.3g})")
@@ -161,7 +172,7 @@ def run_suite(grid=None, *, budget: int = 24, seed: int = 0, fraction: float = 0
             for pair, d in zip(pairs, threads.map(lambda p: tune(*p), pairs)):
                 out.tuned[pair] = d
         t_tuned = time.perf_counter()
-        out.rows = run_rows([(n, out.tuned[(n, c.loop)].params, c) for c in cases for n in names], pool)
+        out.rows = run_rows([(n, out.tuned[(n, c.loop)].params, c) for c in cases for n in names], pool, tick)
         t_evaluated = time.perf_counter()
         _say(progress, f"evaluated {len(out.rows)} runs")
         kp2 = {loop: out.tuned[("fixed-damping", loop)].params.get("fixed_damping.kp2")
@@ -170,10 +181,12 @@ def run_suite(grid=None, *, budget: int = 24, seed: int = 0, fraction: float = 0
         for c in cases:
             base = {} if kp2.get(c.loop) is None else {"fixed_damping.kp2": kp2[c.loop]}
             ref_tasks += [("fixed-damping", {**base, "fixed_damping.bf": bf}, c) for bf in reference_bf]
-        out.reference_rows = run_rows(ref_tasks, pool)
+        out.reference_rows = run_rows(ref_tasks, pool, tick)
         _say(progress, f"ran the fixed-damping reference scan ({len(out.reference_rows)} runs)")
         t_done = time.perf_counter()
     finally:
+        if bar is not None:
+            bar.close()
         if pool is not None:
             pool.shutdown()
     for r in out.rows:
