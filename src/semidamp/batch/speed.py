@@ -41,6 +41,7 @@ from .held import held_eval
 from .locate import candidate, root_of
 from .sampled import FAIL_DIVERGED, FAIL_NONE, P_SIZE, ST_SIZE, _law, count_event, finish
 from .speed_pieces import CONST, LAG, accel, advance, held_form, locate_piece, node_table, pieces
+from .tight import load, plain, store
 
 __all__ = ["unsupported", "parameters", "run_speed", "run_speed_batch", "PS_SIZE"]
 
@@ -262,6 +263,7 @@ def _run(p, out, status):
     n_periods = math.ceil(t_end / T - 1e-9)
     events, stuck, fail, t_fail = 0, 0, FAIL_NONE, 0.0
     u = 0.0
+    st, live = load(S, stack), False             # the metric state in locals while ``live`` (tight.plain)
     for kp in range(n_periods):
         t = kp * T
         t_next = (kp + 1) * T
@@ -295,14 +297,30 @@ def _run(p, out, status):
         for ip in range(npc):
             kind, w, d = (ka, wa, da) if ip == 0 else (kb, wb, db)
             t1 = tc + d
+            if seg_kind >= 0 and kind == seg_kind:
+                # the same piece goes on: a plain period on the locals, else the state to S and _close
+                if not live:
+                    st, live = load(S, stack), True
+                Mh, ch, kh, uh = held_form(kind, R[4], lag)
+                r0, rt0, ok = S[A.PH_RMAX], S[A.PH_RMAX_T], False
+                if tc != st[5]:                  # (a repeated time is _row's)
+                    ok, st = plain(st, S, stack, nd_lag if kind == LAG else nd_free, T, Mh, ch, kh, ke, be, True,
+                                   R[0], R[1], R[2], uh, R[5], tc, x, v, u, ke * x + be * v)
+                if ok and S[A.PH_RMAX] != r0:
+                    _tie(S, r0, rt0, S[A.PH_RMAX], S[A.PH_RMAX_T])
+                if not ok:
+                    store(S, stack, st)
+                    live = False
+                    _close(S, stack, R, tc, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
+            elif live:
+                store(S, stack, st)
+                live = False
             if seg_kind >= 0 and kind != seg_kind:
                 # the dynamics change: the segment ends here and a new one starts at this point
                 _close(S, stack, R, tc, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
                 S[A.SEG] += 1.0                  # the same contact phase goes on
                 _row(S, stack, tc, x, v, ke, be, 1.0, 0.0, 0.0, tc, x, v, 0.0)
-            elif seg_kind >= 0:
-                _close(S, stack, R, tc, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
-            else:
+            elif seg_kind < 0:
                 _row(S, stack, tc, x, v, ke, be, 1.0, 0.0, 0.0, tc, x, v, 0.0)
             seg_kind = kind
             _open(R, tc, x, v, kind, w, u)
@@ -317,6 +335,9 @@ def _run(p, out, status):
                     x, v, tc = x1, v1, t1
                     break
                 ve = advance(kind, x, v, w, te - tc, lag)[1]
+                if live:
+                    store(S, stack, st)
+                    live = False
                 xe = 0.0                         # snapped onto the surface
                 s0 = -s0
                 events, stuck, fail = count_event(events, stuck, max_events, te, tc)
@@ -335,6 +356,9 @@ def _run(p, out, status):
                     break
             if fail != FAIL_NONE:
                 break
+        if live:
+            store(S, stack, st)
+            live = False
         if fail != FAIL_NONE:
             break
         if not abs(x) <= limit:                  # NaN and inf fail too
