@@ -356,7 +356,7 @@ def _run(p, out, status):
                     break
             if fail != FAIL_NONE:
                 break
-        if live:
+        if live and (fail != FAIL_NONE or not abs(x) <= limit):
             store(S, stack, st)
             live = False
         if fail != FAIL_NONE:
@@ -365,6 +365,8 @@ def _run(p, out, status):
             _close(S, stack, R, t_next, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
             fail, t_fail = FAIL_DIVERGED, t_next
             break
+    if live:
+        store(S, stack, st)
     if fail == FAIL_NONE:
         _close(S, stack, R, t_end, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
     _end_phase(S)
