@@ -41,7 +41,7 @@ from .held import held_eval
 from .locate import candidate, root_of
 from .sampled import FAIL_DIVERGED, FAIL_NONE, P_SIZE, ST_SIZE, _law, count_event, finish
 from .speed_pieces import CONST, LAG, accel, advance, held_form, locate_piece, node_table, pieces
-from .tight import load, plain, store
+from .tight import context, load, nodes_of, plain, store
 
 __all__ = ["unsupported", "parameters", "run_speed", "run_speed_batch", "PS_SIZE"]
 
@@ -263,7 +263,8 @@ def _run(p, out, status):
     n_periods = math.ceil(t_end / T - 1e-9)
     events, stuck, fail, t_fail = 0, 0, FAIL_NONE, 0.0
     u = 0.0
-    st, live = load(S, stack), False             # the metric state in locals while ``live`` (tight.plain)
+    st, ctx, live = load(S, stack), context(S), False    # the metric state in locals while ``live`` (tight.plain)
+    ndt_free, ndt_lag = nodes_of(nd_free), nodes_of(nd_lag)
     for kp in range(n_periods):
         t = kp * T
         t_next = (kp + 1) * T
@@ -300,11 +301,11 @@ def _run(p, out, status):
             if seg_kind >= 0 and kind == seg_kind:
                 # the same piece goes on: a plain period on the locals, else the state to S and _close
                 if not live:
-                    st, live = load(S, stack), True
+                    st, ctx, live = load(S, stack), context(S), True
                 Mh, ch, kh, uh = held_form(kind, R[4], lag)
                 r0, rt0, ok = S[A.PH_RMAX], S[A.PH_RMAX_T], False
                 if tc != st[5]:                  # (a repeated time is _row's)
-                    ok, st = plain(st, S, stack, nd_lag if kind == LAG else nd_free, T, Mh, ch, kh, ke, be, True,
+                    ok, st = plain(st, ctx, S, stack, ndt_lag if kind == LAG else ndt_free, T, Mh, ch, kh, ke, be, True,
                                    R[0], R[1], R[2], uh, R[5], tc, x, v, u, ke * x + be * v)
                 if ok and S[A.PH_RMAX] != r0:
                     _tie(S, r0, rt0, S[A.PH_RMAX], S[A.PH_RMAX_T])
