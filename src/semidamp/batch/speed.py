@@ -41,7 +41,7 @@ from .held import held_eval
 from .locate import candidate, root_of
 from .sampled import FAIL_DIVERGED, FAIL_NONE, P_SIZE, ST_SIZE, _law, count_event, finish
 from .speed_pieces import CONST, LAG, accel, advance, held_form, locate_piece, node_table, pieces
-from .tight import context, load, nodes_of, plain, store
+from .tight_step import PLAIN, SPECIAL, context, load, nodes_of, plain, rare, store
 
 __all__ = ["unsupported", "parameters", "run_speed", "run_speed_batch", "PS_SIZE"]
 
@@ -303,13 +303,17 @@ def _run(p, out, status):
                 if not live:
                     st, ctx, live = load(S, stack), context(S), True
                 Mh, ch, kh, uh = held_form(kind, R[4], lag)
-                r0, rt0, ok = S[A.PH_RMAX], S[A.PH_RMAX_T], False
+                code = SPECIAL
                 if tc != st[5]:                  # (a repeated time is _row's)
-                    ok, st = plain(st, ctx, S, stack, ndt_lag if kind == LAG else ndt_free, T, Mh, ch, kh, ke, be, True,
-                                   R[0], R[1], R[2], uh, R[5], tc, x, v, u, ke * x + be * v)
-                if ok and S[A.PH_RMAX] != r0:
-                    _tie(S, r0, rt0, S[A.PH_RMAX], S[A.PH_RMAX_T])
-                if not ok:
+                    f = ke * x + be * v
+                    code, st = plain(st, ctx, ndt_lag if kind == LAG else ndt_free, T, Mh, ch, kh, ke, be, True,
+                                     R[0], R[1], R[2], uh, R[5], tc, x, v, u, f)
+                    if code > PLAIN:
+                        r0, rt0 = S[A.PH_RMAX], S[A.PH_RMAX_T]
+                        st = rare(S, stack, st, ctx, code, tc, f)
+                        if S[A.PH_RMAX] != r0:
+                            _tie(S, r0, rt0, S[A.PH_RMAX], S[A.PH_RMAX_T])
+                if code == SPECIAL:
                     store(S, stack, st)
                     live = False
                     _close(S, stack, R, tc, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
