@@ -19,7 +19,13 @@ With ``estimator.method = "ls"`` the learner of section 4 runs in the loop as
 :class:`~semidamp.control.learning.Learning` runs it (its clock from the first sample in
 contact, the k_min floor, x_fd = F_d/k̂ for the law from that sample on), with the
 closed-form least squares of :class:`~semidamp.estimation.rls.LSEstimator` and its projection
-onto k ≥ k_min, b ≥ 0 (:func:`~semidamp.estimation.base.project_box`, compiled).
+onto k ≥ k_min, b ≥ 0 (:func:`~semidamp.estimation.base.project_box`, compiled;
+:func:`~semidamp.batch.learn.ls_update`).
+
+A period whose robot response is one whole-period piece of the same kind as the one
+before runs on the metric state held in local variables
+(:func:`~semidamp.batch.tight_step.plain`, the body the sampled kernel's tight loop runs
+too); the others store it and call :mod:`~semidamp.batch.accum`.
 
 Not here (they run on the scalar path, see :func:`unsupported`): the other learners, a
 sensor model, the unilateral surface, controllers other than the paper's with the surface
@@ -35,9 +41,9 @@ import math
 import numpy as np
 from numba import njit
 
-from ..estimation.base import HUGE, TINY, project_box
 from . import accum as A
 from .held import held_eval
+from .learn import ls_update
 from .locate import candidate, root_of
 from .sampled import FAIL_DIVERGED, FAIL_NONE, P_SIZE, ST_SIZE, _law, count_event, finish
 from .speed_pieces import CONST, LAG, accel, advance, held_form, locate_piece, node_table, pieces
@@ -107,36 +113,6 @@ def parameters(scenario) -> np.ndarray:
     p[P_SIZE:] = (speed.mass, a.lag, a.accel_limit, a.delay, speed.max_speed, 1.0 if speed.anti_windup else 0.0,
                   1.0 if e.method == "ls" else 0.0, e.period, e.k_min, e.k0, e.b0, e.p0_k, e.p0_b)
     return p
-
-
-#: The learner's projection onto {k ≥ k_min, b ≥ 0}, compiled from its one home.
-_project_box = njit(cache=True)(project_box)
-
-
-@njit(cache=True)
-def _ls(L, x, v, F, k, k_min):
-    """One sample (x [m], ẋ [m/s], F [N]) of ``estimation.rls.LSEstimator.update`` on the
-    sums and prior in L (Σx², Σxẋ, Σẋ², ΣFx, ΣFẋ, then P₀⁻¹ and P₀⁻¹ z₀), with its
-    projection onto k ≥ k_min [N/m], b ≥ 0; returns k̂ [N/m] (the previous ``k`` where the
-    sample is rejected or the solve fails)."""
-    if not (abs(x) < HUGE and abs(v) < HUGE and abs(F) < HUGE and x * x + v * v > TINY):   # valid_sample
-        return k
-    sxx, sxv, svv, sfx, sfv = L[0] + x * x, L[1] + x * v, L[2] + v * v, L[3] + F * x, L[4] + F * v
-    if not (math.isfinite(sxx) and math.isfinite(sxv) and math.isfinite(svv) and math.isfinite(sfx)
-            and math.isfinite(sfv)):
-        return k
-    a11, a12, a22 = sxx + L[5], sxv, svv + L[6]
-    c1, c2 = sfx + L[7], sfv + L[8]
-    det = a11 * a22 - a12 * a12
-    if not det > 0.0 or not math.isfinite(det):
-        return k
-    kn, bn = (a22 * c1 - a12 * c2) / det, (a11 * c2 - a12 * c1) / det
-    if not (math.isfinite(kn) and math.isfinite(bn)):
-        return k
-    if not (kn >= k_min and bn >= 0.0):                     # the constrained minimiser
-        kn = _project_box(kn, bn, a11, a12, a22, k_min)[0]
-    L[0], L[1], L[2], L[3], L[4] = sxx, sxv, svv, sfx, sfv
-    return kn
 
 
 @njit(cache=True)
@@ -275,7 +251,7 @@ def _run(p, out, status):
             if t_first == math.inf:
                 t_first = t_due = t
             if t >= t_due - 1e-12 * max(1.0, abs(t)):
-                k_hat = _ls(L, x, v, F, k_hat, k_min)
+                k_hat = ls_update(L, x, v, F, k_hat, k_min)
                 pl[2] = k_hat if k_hat > k_min and k_hat < math.inf else k_min    # x_fd = F_d/k (eq. 5)
                 t_due = t_first + (math.floor((t - t_first) / ep + 1e-9) + 1) * ep
         u = _law(pl, t, x, v, F)
