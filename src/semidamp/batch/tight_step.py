@@ -18,8 +18,11 @@ numba inlines it into each caller's IR, so its tuples stay in registers) for a p
 
 A turning point of ẋ or an extremum of F inside the interval is plain too (the same
 root and evaluation as accum's), and so is a grid peak or a sample that decides a peak
-of the prominence stack: the few slots accum's push and sample read are written
-first, and they run on ``S``.
+of the prominence stack: :func:`plain` says so in its code, and the caller runs
+:func:`rare`, which writes the few slots accum's push and sample read and runs them on
+``S``. :func:`plain` takes no array: an array bound to an argument of an inlined body is
+reference-counted at every call, which made the sampled kernel ~2× slower when ``S`` and
+the stack were its arguments (an NRT incref and decref of each, every period).
 
 The test for *plain* reads only the state before the period, so a special period is
 computed by exactly the code that computed it before.
@@ -79,7 +82,8 @@ def _stack_view(S, stack):
 @njit(cache=True)
 def load(S, stack):
     """The metric state a plain period reads and writes, from ``S`` and the open phase's
-    stack, as one tuple of locals (the last two: the stack's bounds of :func:`_stack_view`)."""
+    stack, as one tuple of locals (the last three: the bounds of :func:`_stack_view` and
+    whether a peak is undecided, 1.0 or 0.0)."""
     gap, lo, hi, undecided = _stack_view(S, stack)
     und = 1.0 if undecided else 0.0
     return (S[A.ENERGY], S[A.SQ], S[A.RES_T], S[A.RES_F], S[A.NROWS], S[A.T_PREV], S[A.F_PREV], S[A.SEG_PREV],
@@ -150,11 +154,10 @@ def plain(st, ctx, nd, h, M, c, kk, ke, be, has, rt, rx, rv, uh, fc, t, x, v, fc
 
     Returns (code, state): (:data:`SPECIAL`, ``st``) with nothing done, else the new state
     and :data:`PLAIN`, with the bits of what :func:`rare` must still do on ``S`` (the
-    caller runs it; ``S`` is not an argument here, as an array bound in an inlined body
-    costs a reference count and release every period). The interval is the held-input
-    plant M ẍ + c ẋ + kk x = uh [N] with F = ke x + be ẋ and ``nd`` its node table for a
-    step h [s] (:func:`nodes_of`); ∫|F_c ẋ| dt takes the command F_c = ``fc`` [N] held
-    over it and ``fc_right`` [N] logged at the row."""
+    caller runs it: no array is an argument here, see the module's note). The interval is
+    the held-input plant M ẍ + c ẋ + kk x = uh [N] with F = ke x + be ẋ and ``nd`` its node
+    table for a step h [s] (:func:`nodes_of`); ∫|F_c ẋ| dt takes the command F_c = ``fc``
+    [N] held over it and ``fc_right`` [N] logged at the row."""
     (energy, sq, res_t, res_f, nrows, t_prev, f_prev, seg_prev, st_t, st_f, st_seg, st_pend, st_any, xmax,
      ph_row, xp1, xp2, ph_gmax, ph_gmax_t, prev_d, prev_d_set, pl_val, pl_n, pl_t, im_l, im_l_t, im_r,
      im_r_t, xim, xim_l, gap, lo_b, hi_b, und) = st
