@@ -239,7 +239,7 @@ def _run(p, out, status):
     n_periods = math.ceil(t_end / T - 1e-9)
     events, stuck, fail, t_fail = 0, 0, FAIL_NONE, 0.0
     u = 0.0
-    st, ctx, live = load(S, stack), context(S), False    # the metric state in locals while ``live`` (tight.plain)
+    st, ctx, live = load(S, stack), context(S), False    # the metric state in locals while ``live`` (tight_step.plain)
     ndt_free, ndt_lag = nodes_of(nd_free), nodes_of(nd_lag)
     for kp in range(n_periods):
         t = kp * T
