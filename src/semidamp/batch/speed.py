@@ -19,7 +19,13 @@ With ``estimator.method = "ls"`` the learner of section 4 runs in the loop as
 :class:`~semidamp.control.learning.Learning` runs it (its clock from the first sample in
 contact, the k_min floor, x_fd = F_d/k̂ for the law from that sample on), with the
 closed-form least squares of :class:`~semidamp.estimation.rls.LSEstimator` and its projection
-onto k ≥ k_min, b ≥ 0 (:func:`~semidamp.estimation.base.project_box`, compiled).
+onto k ≥ k_min, b ≥ 0 (:func:`~semidamp.estimation.base.project_box`, compiled;
+:func:`~semidamp.batch.learn.ls_update`).
+
+A period whose robot response is one whole-period piece of the same kind as the one
+before runs on the metric state held in local variables
+(:func:`~semidamp.batch.tight_step.plain`, the body the sampled kernel's tight loop runs
+too); the others store it and call :mod:`~semidamp.batch.accum`.
 
 Not here (they run on the scalar path, see :func:`unsupported`): the other learners, a
 sensor model, the unilateral surface, controllers other than the paper's with the surface
@@ -35,12 +41,13 @@ import math
 import numpy as np
 from numba import njit
 
-from ..estimation.base import HUGE, TINY, project_box
 from . import accum as A
 from .held import held_eval
+from .learn import ls_update
 from .locate import candidate, root_of
 from .sampled import FAIL_DIVERGED, FAIL_NONE, P_SIZE, ST_SIZE, _law, count_event, finish
 from .speed_pieces import CONST, LAG, accel, advance, held_form, locate_piece, node_table, pieces
+from .tight_step import PLAIN, SPECIAL, context, load, nodes_of, plain, rare, store
 
 __all__ = ["unsupported", "parameters", "run_speed", "run_speed_batch", "PS_SIZE"]
 
@@ -106,36 +113,6 @@ def parameters(scenario) -> np.ndarray:
     p[P_SIZE:] = (speed.mass, a.lag, a.accel_limit, a.delay, speed.max_speed, 1.0 if speed.anti_windup else 0.0,
                   1.0 if e.method == "ls" else 0.0, e.period, e.k_min, e.k0, e.b0, e.p0_k, e.p0_b)
     return p
-
-
-#: The learner's projection onto {k ≥ k_min, b ≥ 0}, compiled from its one home.
-_project_box = njit(cache=True)(project_box)
-
-
-@njit(cache=True)
-def _ls(L, x, v, F, k, k_min):
-    """One sample (x [m], ẋ [m/s], F [N]) of ``estimation.rls.LSEstimator.update`` on the
-    sums and prior in L (Σx², Σxẋ, Σẋ², ΣFx, ΣFẋ, then P₀⁻¹ and P₀⁻¹ z₀), with its
-    projection onto k ≥ k_min [N/m], b ≥ 0; returns k̂ [N/m] (the previous ``k`` where the
-    sample is rejected or the solve fails)."""
-    if not (abs(x) < HUGE and abs(v) < HUGE and abs(F) < HUGE and x * x + v * v > TINY):   # valid_sample
-        return k
-    sxx, sxv, svv, sfx, sfv = L[0] + x * x, L[1] + x * v, L[2] + v * v, L[3] + F * x, L[4] + F * v
-    if not (math.isfinite(sxx) and math.isfinite(sxv) and math.isfinite(svv) and math.isfinite(sfx)
-            and math.isfinite(sfv)):
-        return k
-    a11, a12, a22 = sxx + L[5], sxv, svv + L[6]
-    c1, c2 = sfx + L[7], sfv + L[8]
-    det = a11 * a22 - a12 * a12
-    if not det > 0.0 or not math.isfinite(det):
-        return k
-    kn, bn = (a22 * c1 - a12 * c2) / det, (a11 * c2 - a12 * c1) / det
-    if not (math.isfinite(kn) and math.isfinite(bn)):
-        return k
-    if not (kn >= k_min and bn >= 0.0):                     # the constrained minimiser
-        kn = _project_box(kn, bn, a11, a12, a22, k_min)[0]
-    L[0], L[1], L[2], L[3], L[4] = sxx, sxv, svv, sfx, sfv
-    return kn
 
 
 @njit(cache=True)
@@ -262,6 +239,8 @@ def _run(p, out, status):
     n_periods = math.ceil(t_end / T - 1e-9)
     events, stuck, fail, t_fail = 0, 0, FAIL_NONE, 0.0
     u = 0.0
+    st, ctx, live = load(S, stack), context(S), False    # the metric state in locals while ``live`` (tight_step.plain)
+    ndt_free, ndt_lag = nodes_of(nd_free), nodes_of(nd_lag)
     for kp in range(n_periods):
         t = kp * T
         t_next = (kp + 1) * T
@@ -272,7 +251,7 @@ def _run(p, out, status):
             if t_first == math.inf:
                 t_first = t_due = t
             if t >= t_due - 1e-12 * max(1.0, abs(t)):
-                k_hat = _ls(L, x, v, F, k_hat, k_min)
+                k_hat = ls_update(L, x, v, F, k_hat, k_min)
                 pl[2] = k_hat if k_hat > k_min and k_hat < math.inf else k_min    # x_fd = F_d/k (eq. 5)
                 t_due = t_first + (math.floor((t - t_first) / ep + 1e-9) + 1) * ep
         u = _law(pl, t, x, v, F)
@@ -295,14 +274,34 @@ def _run(p, out, status):
         for ip in range(npc):
             kind, w, d = (ka, wa, da) if ip == 0 else (kb, wb, db)
             t1 = tc + d
+            if seg_kind >= 0 and kind == seg_kind:
+                # the same piece goes on: a plain period on the locals, else the state to S and _close
+                if not live:
+                    st, ctx, live = load(S, stack), context(S), True
+                Mh, ch, kh, uh = held_form(kind, R[4], lag)
+                code = SPECIAL
+                if tc != st[5]:                  # (a repeated time is _row's)
+                    f = ke * x + be * v
+                    code, st = plain(st, ctx, ndt_lag if kind == LAG else ndt_free, T, Mh, ch, kh, ke, be, True,
+                                     R[0], R[1], R[2], uh, R[5], tc, x, v, u, f)
+                    if code > PLAIN:
+                        r0, rt0 = S[A.PH_RMAX], S[A.PH_RMAX_T]
+                        st = rare(S, stack, st, ctx, code, tc, f)
+                        if S[A.PH_RMAX] != r0:
+                            _tie(S, r0, rt0, S[A.PH_RMAX], S[A.PH_RMAX_T])
+                if code == SPECIAL:
+                    store(S, stack, st)
+                    live = False
+                    _close(S, stack, R, tc, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
+            elif live:
+                store(S, stack, st)
+                live = False
             if seg_kind >= 0 and kind != seg_kind:
                 # the dynamics change: the segment ends here and a new one starts at this point
                 _close(S, stack, R, tc, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
                 S[A.SEG] += 1.0                  # the same contact phase goes on
                 _row(S, stack, tc, x, v, ke, be, 1.0, 0.0, 0.0, tc, x, v, 0.0)
-            elif seg_kind >= 0:
-                _close(S, stack, R, tc, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
-            else:
+            elif seg_kind < 0:
                 _row(S, stack, tc, x, v, ke, be, 1.0, 0.0, 0.0, tc, x, v, 0.0)
             seg_kind = kind
             _open(R, tc, x, v, kind, w, u)
@@ -317,6 +316,9 @@ def _run(p, out, status):
                     x, v, tc = x1, v1, t1
                     break
                 ve = advance(kind, x, v, w, te - tc, lag)[1]
+                if live:
+                    store(S, stack, st)
+                    live = False
                 xe = 0.0                         # snapped onto the surface
                 s0 = -s0
                 events, stuck, fail = count_event(events, stuck, max_events, te, tc)
@@ -335,12 +337,17 @@ def _run(p, out, status):
                     break
             if fail != FAIL_NONE:
                 break
+        if live and (fail != FAIL_NONE or not abs(x) <= limit):
+            store(S, stack, st)
+            live = False
         if fail != FAIL_NONE:
             break
         if not abs(x) <= limit:                  # NaN and inf fail too
             _close(S, stack, R, t_next, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
             fail, t_fail = FAIL_DIVERGED, t_next
             break
+    if live:
+        store(S, stack, st)
     if fail == FAIL_NONE:
         _close(S, stack, R, t_end, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
     _end_phase(S)
