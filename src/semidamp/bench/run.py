@@ -106,8 +106,11 @@ class SuiteResult:
     settings: dict = field(default_factory=dict)
 
 
-def _say(progress, text):
-    if progress:
+def _say(progress, text, bar=None):
+    """One progress line on stderr (above the progress bar, when one runs)."""
+    if bar is not None:
+        bar.write(f"bench-control: {text}", file=sys.stderr)
+    elif progress:
         print(f"bench-control: {text}", file=sys.stderr, flush=True)
 
 
@@ -164,7 +167,7 @@ def run_suite(grid=None, *, budget: int = 24, seed: int = 0, fraction: float = 0
             d = tune_contestant(name, loop, tc, lambda tasks: run_rows(tasks, pool, tick), budget=budget,
                                 seed=tuner_seed(seed, name, loop))
             _say(progress, f"tuned {name} for {loop} on {len(tc)} cases, {len(d.history)} candidates "
-                           f"(cost {d.cost:.3g})")
+                           f"(cost {d.cost:.3g})", bar)
             return d
         # every (contestant, loop) search at once, so the workers stay busy; each is seeded alone
         pairs = [(n, loop) for loop in loop_names for n in names]
@@ -174,7 +177,7 @@ def run_suite(grid=None, *, budget: int = 24, seed: int = 0, fraction: float = 0
         t_tuned = time.perf_counter()
         out.rows = run_rows([(n, out.tuned[(n, c.loop)].params, c) for c in cases for n in names], pool, tick)
         t_evaluated = time.perf_counter()
-        _say(progress, f"evaluated {len(out.rows)} runs")
+        _say(progress, f"evaluated {len(out.rows)} runs", bar)
         kp2 = {loop: out.tuned[("fixed-damping", loop)].params.get("fixed_damping.kp2")
                for loop in loop_names} if "fixed-damping" in names else {}
         ref_tasks = []
@@ -182,7 +185,7 @@ def run_suite(grid=None, *, budget: int = 24, seed: int = 0, fraction: float = 0
             base = {} if kp2.get(c.loop) is None else {"fixed_damping.kp2": kp2[c.loop]}
             ref_tasks += [("fixed-damping", {**base, "fixed_damping.bf": bf}, c) for bf in reference_bf]
         out.reference_rows = run_rows(ref_tasks, pool, tick)
-        _say(progress, f"ran the fixed-damping reference scan ({len(out.reference_rows)} runs)")
+        _say(progress, f"ran the fixed-damping reference scan ({len(out.reference_rows)} runs)", bar)
         t_done = time.perf_counter()
     finally:
         if bar is not None:
