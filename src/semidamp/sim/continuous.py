@@ -208,7 +208,7 @@ def run_continuous(scenario, controller, contact, plant, learning, noise) -> tup
     rows = 0.0                                   # output samples so far (the stated work limit)
     steps = 0.0                                  # DOP853 steps so far, at least (the stated work limit)
     while True:
-        t_stop = min(learning.next, t_end) if det is None else min(learning.next, t_end, det.stop)
+        t_stop = min(learning.next, t_end, math.inf if det is None else det.stop)
         law = law_of(sw.controller_signs())
         ke, be = sw.piece()
         in_contact = sw.in_contact

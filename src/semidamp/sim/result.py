@@ -99,9 +99,11 @@ class Segment:
 
     def dop853(self) -> Dop853Table | None:
         """``sol`` as a :class:`~semidamp.sim.dop853.Dop853Table` (cached; bit for bit ``sol``), or None."""
-        if self._table is None and self.tabled:
-            self._table = (Dop853Table.from_solutions([self.sol]) if self.sol is not None else None) or False
-        return (self._table or None) if self.tabled else None
+        if not self.tabled or self.sol is None:
+            return None
+        if self._table is None:                  # False: sol is not made of DOP853 steps
+            self._table = Dop853Table.from_solutions([self.sol]) or False
+        return self._table or None
 
     def taylor_order(self, span: float) -> int | None:
         """Terms of the Taylor series of ``expm(A s)`` that reach rounding for |s| <= span [s].
