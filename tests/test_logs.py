@@ -165,7 +165,8 @@ def test_import_does_not_load_scipy_signal_and_metrics_import_scipy_lazily():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "False"
     root = Path(sd.__file__).parent
-    for rel in ("results.py", "sim/result.py", "analysis/metrics.py", "analysis/refine.py", "analysis/series.py"):
+    for rel in ("results.py", "sim/result.py", "sim/segment.py", "analysis/metrics.py", "analysis/refine.py",
+                "analysis/series.py"):
         tree = ast.parse((root / rel).read_text())
         top = [n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))]
         names = [a.name for n in top for a in n.names] + [n.module or "" for n in top if isinstance(n, ast.ImportFrom)]
