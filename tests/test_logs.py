@@ -166,7 +166,7 @@ def test_import_does_not_load_scipy_signal_and_metrics_import_scipy_lazily():
     assert out.strip() == "False"
     root = Path(sd.__file__).parent
     for rel in ("results.py", "sim/result.py", "sim/segment.py", "analysis/metrics.py", "analysis/refine.py",
-                "analysis/series.py"):
+                "analysis/series.py", "analysis/peaks.py"):
         tree = ast.parse((root / rel).read_text())
         top = [n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))]
         names = [a.name for n in top for a in n.names] + [n.module or "" for n in top if isinstance(n, ast.ImportFrom)]
