@@ -59,12 +59,13 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
 
 import numpy as np
 
 from . import ur10
 from ._mj import require_mujoco
+from .environment import (CONTACT_TIME, ENVIRONMENTS, Environment,  # noqa: F401  (CONTACT_TIME re-exported)
+                          contact_time, environment_for, physics_step)
 
 __all__ = ["Environment", "ENVIRONMENTS", "environment_for", "mjcf", "build", "Twin", "contact_stiffness",
            "tool_orientation",
@@ -77,56 +78,7 @@ DEFAULT_WORK_POINT = (-0.70, -0.164, 0.0)
 #: The seed of the start-pose search: the UR "tool down" pose [rad].
 SEED = (0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0)
 _CONTACT_IMPEDANCE = 0.99
-#: The tool–face contact's time constant, as a multiple of the environment's 1/ω_e.
-CONTACT_TIME = 1.0
 _FACE = (0.15, 0.15, 0.005)        # half sizes of the environment's face [m]
-
-
-@dataclass(frozen=True)
-class Environment:
-    """An environment body: spring k_e, damper b_e and moving mass m_p on a slide joint.
-
-    Parameters
-    ----------
-    stiffness : float
-        k_e [N/m], the joint spring.
-    damping : float
-        b_e [N·s/m], the joint damper.
-    mass : float
-        m_p [kg], the moving face.
-    name : str
-        Label.
-    friction : float
-        Coulomb friction of the tool-face contact [-].
-    """
-
-    stiffness: float
-    damping: float
-    mass: float
-    name: str = "environment"
-    friction: float = 0.5
-
-    def __post_init__(self) -> None:
-        for key in ("stiffness", "mass"):
-            v = getattr(self, key)
-            if not (v > 0 and math.isfinite(v)):
-                raise ValueError(f"environment {key}={v!r}: must be > 0 and finite")
-        if not (self.damping >= 0 and math.isfinite(self.damping)):
-            raise ValueError(f"environment damping={self.damping!r}: must be >= 0 and finite")
-
-
-#: The moving masses of the paper's two environments [kg] (module docstring).
-ENVIRONMENTS = {"balloon": 0.001, "plate": 0.034}
-
-
-def environment_for(scenario, mass: float | None = None) -> Environment:
-    """The environment body of a scenario: its k_e and b_e, and m_p from
-    :data:`ENVIRONMENTS` by the scenario's name (``balloon`` / ``plate``), else the
-    balloon's, unless ``mass`` [kg] is given."""
-    env = scenario.environment
-    kind = next((k for k in ENVIRONMENTS if k in scenario.name), "balloon")
-    m = ENVIRONMENTS[kind] if mass is None else float(mass)
-    return Environment(env.stiffness, env.damping, m, name=kind)
 
 
 def _f(v) -> str:
@@ -338,19 +290,6 @@ def _joint_inertia(xml: str, q0) -> np.ndarray:
     return np.diag(M)[:6].copy()
 
 
-def contact_time(env: Environment) -> float:
-    """The tool–face contact's solref time constant τ_c = 0.6/ω_e [s] (module docstring)."""
-    return CONTACT_TIME / math.sqrt(env.stiffness / env.mass)
-
-
-def physics_step(env: Environment, period: float = 0.01, tick: float = 0.002) -> float:
-    """The physics step h [s] for an environment and a control period (module docstring):
-    the period is cut into servo ticks of at most ``tick`` [s] and each tick into equal
-    steps of at most min(1 ms, 0.4 τ_c)."""
-    bound = min(0.001, 0.4 * contact_time(env))
-    ticks = math.ceil(period / tick - 1e-9)
-    steps = math.ceil(period / ticks / bound - 1e-9)
-    return period / (ticks * steps)
 
 
 def build(env: Environment, *, normal=(0.0, 0.0, -1.0), point=None, x0: float = -0.01, v0: float = 0.0,
