@@ -9,7 +9,9 @@ commit before the redesign of issue 8. The rule:
 - runs that the stability analysis predicts unstable are chaotic: their numbers
   (counts included) may move with round-off, so paths under :func:`chaotic_paths` may
   move numerically (they are listed), but their booleans and verdicts may not;
-- keys only in the new file are allowed (new figures); keys missing are not.
+- keys only in the new file are allowed (new figures); keys missing are not;
+- numbers a later fix corrected are amended (``tests/golden/amended.json``: each path,
+  its corrected value and the reason), and those compare as above.
 
 Usage: ``python -m tests.golden_check out/metrics.json`` prints every moved number
 and exits 1 on a violation.
@@ -19,10 +21,13 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import sys
 from pathlib import Path
 
 GOLDEN = Path(__file__).parent / "golden" / "metrics.json"
+#: Corrections of golden numbers by a later fix (path → value, and why).
+AMENDED = Path(__file__).parent / "golden" / "amended.json"
 RTOL, ATOL = 1e-9, 1e-12
 #: Paths that differ by construction.
 IGNORED = ("generated", "semidamp_version")
@@ -58,6 +63,19 @@ def chaotic_paths(golden: dict) -> list[str]:
                 out += [f"disagreements.{cid}[{i}].points[{j}]." for j, p in enumerate(row["points"])
                         if p["value"] > t_stable]
     return out
+
+
+def amended(golden: dict) -> dict:
+    """The golden numbers with the corrections of :data:`AMENDED` applied (in place)."""
+    for path, value in json.loads(AMENDED.read_text())["values"].items():
+        keys = [int(i) if i else k for k, i in re.findall(r"([^.\[\]]+)|\[(\d+)\]", path)]
+        node = golden
+        for k in keys[:-1]:
+            node = node[k]
+        if not isinstance(node[keys[-1]], (int, float)) or isinstance(node[keys[-1]], bool):
+            raise ValueError(f"amended path {path} is not a number in the golden file")
+        node[keys[-1]] = value
+    return golden
 
 
 def _walk(golden, new, path, out):
@@ -126,7 +144,7 @@ def differences(new: dict, golden: dict | None = None) -> tuple[list, list]:
     reported);
     ``violations`` are everything else.
     """
-    golden = json.loads(GOLDEN.read_text()) if golden is None else golden
+    golden = amended(json.loads(GOLDEN.read_text())) if golden is None else golden
     diffs: list = []
     _walk(golden, new, "", diffs)
     diffs = [d for d in diffs if not _tied_choice(d, golden)]

@@ -9,6 +9,7 @@ the LS learner (section 4). ``make test`` checks the first ``BATCH_N`` (default 
 ``BATCH_N=1000`` runs all 1,000.
 """
 
+import dataclasses
 import math
 import os
 
@@ -24,6 +25,7 @@ from semidamp.batch import speed  # noqa: E402
 from tests.test_batch import _close as close  # noqa: E402  (the same 1e-9 rule)
 
 N = int(os.environ.get("BATCH_N", "60"))
+N_FOLLOW = int(os.environ.get("BATCH_N", "40"))    # the ideal-follower set (batch-check: BATCH_N)
 BASES = ("ur10-balloon-semiactive", "ur10-balloon-bf50", "ur10-balloon-bf500", "ur10-plate-semiactive",
          "ur10-plate-bf1800", "ur10-balloon-semiactive-real", "ur10-plate-semiactive-real")
 _IDEAL = {"estimator.method": "none", "sensor.force_period": 0.0, "sensor.force_noise": 0.0,
@@ -136,13 +138,54 @@ def test_run_routes_speed_mode_and_falls_back_with_a_reason():
     ok = sd.load_scenario("ur10-balloon-bf50-real", dict(_IDEAL, **{"sim.duration": 1.5}))
     learner = sd.load_scenario("ur10-balloon-bf50-real", dict(_IDEAL, **{"sim.duration": 0.5,
                                                                           "estimator.method": "rls"}))
-    follower = sd.load_scenario("ur10-balloon-bf50", dict(_IDEAL, **{"sim.duration": 0.5}))
+    real = sd.load_scenario("ur10-balloon-bf50-real", {"sim.duration": 0.5})
     assert batch.unsupported(ok) is None
     assert "learner" in batch.unsupported(learner) and "speed mode" in batch.unsupported(learner)
-    assert "ideal follower" in batch.unsupported(follower)
-    got = batch.run([ok, learner, follower])
+    assert "sensor" in batch.unsupported(real)
+    got = batch.run([ok, learner, real])
     assert [g[3] for g in got] == ["batch", "scalar", "scalar"]
-    for scn, (m, *_rest) in zip((learner, follower), got[1:]):
+    for scn, (m, *_rest) in zip((learner, real), got[1:]):
         assert m == sd.contact_metrics(sd.simulate(scn))
     ref = sd.contact_metrics(sd.simulate(ok))
     assert all(_close(got[0][0][k], ref[k]) for k in METRIC_KEYS)
+
+
+def follower_scenarios(n: int, seed: int = 16):
+    """The set of :func:`random_scenarios` with the ideal follower (lag 0, no acceleration
+    limit: the ``ur10-*`` scenarios' robot, whose velocity jumps to v_r at every sample)."""
+    return [dataclasses.replace(s, actuator=dataclasses.replace(s.actuator, lag=0.0, accel_limit=math.inf))
+            for s in random_scenarios(n, seed)]
+
+
+@pytest.fixture(scope="module")
+def followed():
+    scns = follower_scenarios(N_FOLLOW)
+    assert all(batch.unsupported(s) is None for s in scns)
+    got = batch.run(scns, fallback=False)
+    flags = [r is None for r in speed.run_speed(scns)]
+    rows = []
+    for scn, g, flag in zip(scns, got, flags):
+        res = sd.simulate(scn)
+        rows.append((scn, g, flag, res, sd.contact_metrics(res)))
+    return rows
+
+
+def test_the_ideal_follower_equals_the_scalar_path(followed):
+    # the peak of F next to a velocity jump is a one-sided limit, above every logged sample:
+    # the set must have such runs, or it would not test the left limits
+    left = 0
+    for scn, (m, ok, msg, path), flag, res, ref in followed:
+        assert path == "batch"
+        log = sd.as_log(res)
+        left += ref["peak_force_N"] is not None and ref["peak_force_N"] > float(np.max(log.force)) + 1e-9
+        if flag:
+            continue
+        assert (ok, msg) == (res.success, res.message), scn
+        bad = [(k, m[k], ref[k]) for k in METRIC_KEYS + RESOLUTION_KEYS if not _close(m[k], ref[k])]
+        assert not bad, (scn.name, bad)
+    assert left >= len(followed) // 4, left
+    # flagged (then run on the scalar path): peaks that tie to rounding in a limit cycle, and a
+    # last excursion out of the settling band that is a left limit alone (accum.band_left):
+    # 5 of the first 40, 17 of the first 200
+    flagged = sum(1 for row in followed if row[2])
+    assert flagged <= max(5, len(followed) * 15 // 100), flagged

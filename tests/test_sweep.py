@@ -98,7 +98,7 @@ def test_cli_writes_the_table_and_a_plot(tmp_path, capsys, ext):
                           "--out", str(out), "--plot", str(png), "--metric", "settling_time_s")
     assert code == 0, stdout
     back = pd.read_csv(out) if ext == "csv" else pd.read_parquet(out)
-    ref = small_sweep()
+    ref = small_sweep(backend="batch")                  # the command's default
     assert len(back) == 10
     np.testing.assert_array_equal(back["peak_force_N"], ref["peak_force_N"])
     assert png.stat().st_size > 1000

@@ -5,9 +5,12 @@ interval (the Taylor series of :meth:`~semidamp.sim.result.Segment.series`): ext
 and crossings are roots found by safeguarded Halley or Newton iterations on exact
 derivatives, all intervals at once. A nonlinear (ODE) segment uses Brent's methods on
 its dense output (all DOP853 segments of a run side by side,
-:class:`~semidamp.analysis.odebatch.OdeBatch`); so does a speed-mode segment whose
-velocity jumps at the samples, where the extremum is a one-sided limit. The integrals
-are in :mod:`semidamp.analysis.integrals`.
+:class:`~semidamp.analysis.odebatch.OdeBatch`). Where the state jumps at a grid row (the
+ideal follower of speed mode: its velocity jumps to the reference at every sample), each
+interval's series is the solution up to the jump, so its end is the one-sided limit
+there: the supremum of F next to a jump is that limit, exactly (a bounded search near a
+discontinuity, used here before, stopped ~3e-7 relative short of it). The integrals are
+in :mod:`semidamp.analysis.integrals`.
 """
 
 from __future__ import annotations
@@ -58,10 +61,9 @@ class DenseRefiner(Integrals):
         self.start = np.concatenate(([0], np.cumsum(lens)[:-1]))
         self._full: dict[int, dict | None] = {}
         self._nodes: dict[int, dict] = {}
-        self._scale: tuple[float, float] | None = None
         self._tab: IntervalTable | None = None
         self._short = np.zeros(len(segments), dtype=bool)
-        self._tab_pos = self._tab_jump = None
+        self._tab_pos = None
         self._len = lens
         self._t0 = np.array([s.t0 for s in segments])
         self._t1 = np.array([s.t1 for s in segments])
@@ -229,26 +231,10 @@ class DenseRefiner(Integrals):
         task = np.repeat(np.arange(len(lo)), count)
         rows = ja[task] + np.arange(len(task)) - np.repeat(np.cumsum(count) - count, count)
         k = self._tab_pos[rows]
+        t, v, which = best_on_intervals(log.t[rows], log.t[rows + 1], tab.take(k), lo, hi, key[ids], sign[ids], task)
         out_t, out_v = np.empty(len(lo)), np.empty(len(lo))
-        rough = np.zeros(len(lo), dtype=bool)
-        rough[task[self._tab_jumps()[k]]] = True
-        for seg in np.unique(o[rough]):          # the state jumps: bounded Brent, as on long segments
-            r = np.flatnonzero(rough & (o == seg))
-            out_t[r], out_v[r] = self._brent_extrema(seg, lo[r], hi[r], key[ids[r]], sign[ids[r]])
-        smooth = ~rough[task]
-        if smooth.any():
-            task, rows, k = task[smooth], rows[smooth], k[smooth]
-            t, v, which = best_on_intervals(log.t[rows], log.t[rows + 1], tab.take(k), lo, hi,
-                                            key[ids], sign[ids], task)
-            out_t[which], out_v[which] = t, v
+        out_t[which], out_v[which] = t, v
         return ids, o, out_t, out_v
-
-    def _tab_jumps(self) -> np.ndarray:
-        """:meth:`_jumps` of every interval of the table (computed once)."""
-        if self._tab_jump is None:
-            tab = self._tab
-            self._tab_jump = self._jumps(None, tab.row, tab.coef)
-        return self._tab_jump
 
     def _segment_extrema(self, i, lo, hi, key, sign):
         """Best (t, sign·key) over [lo, hi] on one segment: the ends of every grid interval
@@ -266,33 +252,7 @@ class DenseRefiner(Integrals):
         ser = self._series(i, j)
         if ser is None:
             return self._brent_extrema(i, lo, hi, key, sign)
-        jumps = self._jumps(seg, j, ser)
-        if jumps.any():
-            # the state jumps inside the range (speed mode follows v_r exactly): the
-            # supremum there is a one-sided limit; keep the bounded-Brent answer
-            rough = np.zeros(len(lo), dtype=bool)
-            rough[task[jumps]] = True
-            out_t, out_v = np.empty(len(lo)), np.empty(len(lo))
-            out_t[rough], out_v[rough] = self._brent_extrema(i, lo[rough], hi[rough], key[rough], sign[rough])
-            smooth = ~rough
-            if smooth.any():
-                out_t[smooth], out_v[smooth] = self._segment_extrema(i, lo[smooth], hi[smooth], key[smooth],
-                                                                     sign[smooth])
-            return out_t, out_v
         return best_on_intervals(seg.t[j], seg.t[j + 1], ser, lo, hi, key, sign, task)[:2]
-
-    def _jumps(self, seg, j, ser) -> np.ndarray:
-        """True for the intervals j whose end state (x, ẋ) differs from the next grid row
-        (by more than 1e-9 of the largest |x|, |ẋ| of the run)."""
-        if self._scale is None:
-            self._scale = (float(np.max(np.abs(self.log.x))) + 1e-300, float(np.max(np.abs(self.log.xdot))) + 1e-300)
-        if seg is None:                          # j: rows of the log
-            x1, v1 = self.log.x[j + 1], self.log.xdot[j + 1]
-        else:
-            x1, v1 = seg.z[j + 1, 0], seg.z[j + 1, 1]
-        dx = np.abs(ser["x"].sum(axis=1) - x1)
-        dv = np.abs(ser["xdot"].sum(axis=1) - v1)
-        return (dx > 1e-9 * self._scale[0]) | (dv > 1e-9 * self._scale[1])
 
     def _brent_extrema(self, i, lo, hi, key, sign):
         """Bounded Brent search of sign·key on [lo, hi] of segment i, plus both ends

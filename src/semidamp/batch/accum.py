@@ -40,8 +40,8 @@ _PROM, _BAND = PROMINENCE, SETTLING_BAND
  PH_ON, PH_ROW, PH_F0, PH_GMAX, PH_GMAX_T, PH_RMAX, PH_RMAX_T,
  PL_VAL, PL_N, PL_T, PREV_D, PREV_D_SET, IM_L, IM_L_T, IM_R, IM_R_T, XIM,
  EXT_KIND, EXT_F, EXT_T, ST_ON, ST_T, ST_F, ST_SEG, ST_PEND, SETTLED, ST_ANY,
- NSTACK, UNDECIDED, CERT, FALLBACK, SEG, INCON, T_END, PH_T0, XIM_L, XP1, XP2, EXT_V0, EXT_V1) = range(62)
-N_SLOTS = 62
+ NSTACK, UNDECIDED, CERT, FALLBACK, SEG, INCON, T_END, PH_T0, XIM_L, XP1, XP2, EXT_V0, EXT_V1, LL_T) = range(63)
+N_SLOTS = 63
 #: Capacity of the prominence stack.
 STACK = 64
 _P, _R, _RT, _GAP, _LPROM, _DONE, _FLAT = range(7)
@@ -52,7 +52,7 @@ def new_state(fd):
     """A fresh state of a run with F_d = ``fd`` [N]: (S, stack)."""
     S = np.zeros(N_SLOTS)
     S[FD] = fd
-    for i in (TFC, FIRST_REL, LAST_CON, AIR_REL, SETTLED, ST_T, PEAK_T):
+    for i in (TFC, FIRST_REL, LAST_CON, AIR_REL, SETTLED, ST_T, PEAK_T, EXT_V1, LL_T):
         S[i] = math.nan
     for i in (PEAK, POST, XMAX):
         S[i] = -math.inf
@@ -173,11 +173,24 @@ def interval(S, M, c, k, ke, be, t0, x0, v0, t1, x1, v1, u, u_right, nodes, hn):
         S[EXT_KIND], S[EXT_F], S[EXT_T] = 1.0, fs, t0 + ts
         if df0 > 0.0:
             S[IM_R], S[IM_R_T] = fs, t0 + ts
+    fe = ke * x1 + be * v1                           # F at the end: the row's F, or its left limit where
+    if fe > S[IM_R]:                                 # ẋ jumps there (the ideal follower of speed mode)
+        S[IM_R], S[IM_R_T] = fe, t1
     S[XIM_L], S[XIM] = S[XIM], -math.inf
     if v0 > 0.0 > v1:                                # an interior maximum of x
         ts = root_of(0, M, c, k, ke, be, x0, v0, u, 0.0, 0.0, dt)
         S[XIM] = held_eval(M, c, k, x0, v0, u, ts)[0]
     S[EXT_V0], S[EXT_V1] = ke * x0 + be * v0, ke * x1 + be * v1
+
+
+@njit(cache=True, inline="always")
+def band_left(fe, f, fd):
+    """Is F's left limit fe [N] at a row out of the settling band while the row's F = f [N]
+    is in it? Only where ẋ jumps at the row (the ideal follower of speed mode): the scalar
+    refiner may then take fe as the last excursion, which the figures here do not
+    reproduce (:func:`finish` flags the run when it is the last one)."""
+    band = _BAND * fd
+    return abs(fe - fd) > band and abs(f - fd) <= band
 
 
 @njit(cache=True)
@@ -225,6 +238,9 @@ def row(S, stack, t, x, f, M, c, k, ke, be, tr, xr, vr, u):
                 S[FALLBACK] = max(S[FALLBACK], 2.0)                    # an excursion out of the band between two rows
             _settle(S, S[EXT_T], S[EXT_F], seg, M, c, k, ke, be, tr, xr, vr, u)
         _settle(S, t, f, seg, M, c, k, ke, be, tr, xr, vr, u)
+        if S[INCON] == 1.0 and band_left(S[EXT_V1], f, S[FD]):
+            S[LL_T] = t
+    S[EXT_V1] = math.nan                             # read once: by the row after its interval
     S[EXT_KIND] = 0.0
     S[T_PREV], S[F_PREV], S[SEG_PREV] = t, f, seg
     if S[INCON] == 0.0:
@@ -373,6 +389,8 @@ def finish(S, stack, out):
         out[O_LAST] = (tfc if math.isnan(S[LAST_CON]) else S[LAST_CON]) if S[INCON] == 1.0 else nan
     if S[CERT] < _PROM * S[FSCALE]:
         S[FALLBACK] = max(S[FALLBACK], 5.0)
+    if not math.isnan(S[LL_T]) and not S[LL_T] < S[ST_T]:
+        S[FALLBACK] = max(S[FALLBACK], 7.0)          # the last excursion out of the band is a left limit
     for i in range(out.shape[0]):
         if not math.isfinite(out[i]):
             out[i] = nan

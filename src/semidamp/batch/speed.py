@@ -27,11 +27,16 @@ before runs on the metric state held in local variables
 (:func:`~semidamp.batch.tight_step.plain`, the body the sampled kernel's tight loop runs
 too); the others store it and call :mod:`~semidamp.batch.accum`.
 
+The ideal follower (lag 0 without an acceleration limit, the ``ur10-*`` scenarios' robot)
+follows v_r exactly: its velocity jumps at every sample, so an interval ends at the
+left limit (x, ẋ before the jump) and the row after it is the state after it, as the
+scalar loop logs them; a peak of F next to a jump is that one-sided limit (accum's
+interval offers each interval's end as a candidate), and a run whose last excursion out
+of the settling band is such a limit alone is flagged (``accum.band_left``).
+
 Not here (they run on the scalar path, see :func:`unsupported`): the other learners, a
-sensor model, the unilateral surface, controllers other than the paper's with the surface
-known, and the ideal follower (lag 0 without an acceleration limit: its velocity jumps
-at every sample, and there the dense refiner finds a peak of F, a one-sided limit, by a
-bounded search good to about 1e-8 relative, so the scalar path cannot be matched to 1e-9).
+sensor model, the unilateral surface, and controllers other than the paper's with the
+surface known.
 """
 
 from __future__ import annotations
@@ -90,10 +95,6 @@ def unsupported(scenario) -> str | None:
         return f"speed mode with controller.kind = {c.kind}: not in the batched kernel (the paper's law only)"
     if believed_surface(scenario) != (0.0, 0.0, False):
         return "speed mode with the surface believed elsewhere or unknown: not in the batched kernel"
-    if a.lag == 0.0 and not math.isfinite(a.accel_limit):
-        return ("speed mode with an ideal follower (lag 0, no acceleration limit): not in the batched kernel "
-                "(its velocity jumps at every sample, where the scalar refiner's bounded search of a peak of F "
-                "is good to about 1e-8 only)")
     return None
 
 
@@ -177,9 +178,10 @@ def _end_phase(S):
 
 
 @njit(cache=True)
-def _close(S, stack, R, t, x, v, fc, ke, be, nd_lag, nd_free, T, scratch):
+def _close(S, stack, R, t, x, v, v_row, fc, ke, be, nd_lag, nd_free, T, scratch):
     """A row at t [s] that ends the open interval (started at the row held in R:
-    t, x, ẋ, kind, w, F_c, τ): its integrals, extrema and the row's figures."""
+    t, x, ẋ, kind, w, F_c, τ): its integrals and extrema up to (x [m], ẋ = v [m/s]), and
+    the row's figures at ẋ = v_row [m/s] (the ideal follower's velocity jumps there)."""
     rt, rx, rv, kind, w, rfc, lag = R[0], R[1], R[2], int(R[3]), R[4], R[5], R[6]
     M, c, k, uh = held_form(kind, w, lag)
     if t > rt:                                   # (an interval of zero length adds nothing)
@@ -192,7 +194,7 @@ def _close(S, stack, R, t, x, v, fc, ke, be, nd_lag, nd_free, T, scratch):
         A.interval(S, M, c, k, ke, be, rt, rx, rv, t, x, v, uh, uh, nd, hn)
         S[A.ENERGY], S[A.FALLBACK] = e, fb      # the plant's input is not F_c: ∫|F_c ẋ| is ours
         _energy(S, M, c, k, ke, be, rx, rv, x, v, uh, rfc, fc, dt, nd)
-    _row(S, stack, t, x, v, ke, be, M, c, k, rt, rx, rv, uh)
+    _row(S, stack, t, x, v_row, ke, be, M, c, k, rt, rx, rv, uh)
 
 
 @njit(cache=True)
@@ -232,6 +234,7 @@ def _run(p, out, status):
     line = np.full(max(delay, 1), v)             # DelayLine, full of the initial velocity
     head = 0
     dv = acc * T
+    follows = lag == 0.0 and not math.isfinite(acc)
     scratch = np.empty((5, 6))
     R = np.zeros(7)                              # the open interval's first row (see _close)
     R[6] = lag
@@ -269,10 +272,17 @@ def _run(p, out, status):
         if delay:                                # the reference sent d periods ago
             line[head], vr = vr, line[head]
             head = head + 1 if head + 1 < delay else 0
+        v_end = v                                # ẋ at the end of the last period's interval
+        if follows:                              # the ideal follower: ẋ jumps to v_r (sim.velocity.speed_plant)
+            v = vr
+            if kp == 0 and s0 > 0.0:
+                S[A.VFC] = v                     # a run that starts in contact: its first row's ẋ
         npc, ka, wa, da, kb, wb, db = pieces(v, vr, lag, acc, t_next - t)
         tc = t
         for ip in range(npc):
             kind, w, d = (ka, wa, da) if ip == 0 else (kb, wb, db)
+            if ip > 0:
+                v_end = v                        # (a jump is only at the sample)
             t1 = tc + d
             if seg_kind >= 0 and kind == seg_kind:
                 # the same piece goes on: a plain period on the locals, else the state to S and _close
@@ -283,7 +293,7 @@ def _run(p, out, status):
                 if tc != st[5]:                  # (a repeated time is _row's)
                     f = ke * x + be * v
                     code, st = plain(st, ctx, ndt_lag if kind == LAG else ndt_free, T, Mh, ch, kh, ke, be, True,
-                                     R[0], R[1], R[2], uh, R[5], tc, x, v, u, f)
+                                     R[0], R[1], R[2], uh, R[5], tc, x, v_end, u, f)
                     if code > PLAIN:
                         r0, rt0 = S[A.PH_RMAX], S[A.PH_RMAX_T]
                         st = rare(S, stack, st, ctx, code, tc, f)
@@ -292,13 +302,13 @@ def _run(p, out, status):
                 if code == SPECIAL:
                     store(S, stack, st)
                     live = False
-                    _close(S, stack, R, tc, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
+                    _close(S, stack, R, tc, x, v_end, v, u, ke, be, nd_lag, nd_free, T, scratch)
             elif live:
                 store(S, stack, st)
                 live = False
             if seg_kind >= 0 and kind != seg_kind:
                 # the dynamics change: the segment ends here and a new one starts at this point
-                _close(S, stack, R, tc, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
+                _close(S, stack, R, tc, x, v_end, v, u, ke, be, nd_lag, nd_free, T, scratch)
                 S[A.SEG] += 1.0                  # the same contact phase goes on
                 _row(S, stack, tc, x, v, ke, be, 1.0, 0.0, 0.0, tc, x, v, 0.0)
             elif seg_kind < 0:
@@ -322,7 +332,7 @@ def _run(p, out, status):
                 xe = 0.0                         # snapped onto the surface
                 s0 = -s0
                 events, stuck, fail = count_event(events, stuck, max_events, te, tc)
-                _close(S, stack, R, te, xe, ve, u, ke, be, nd_lag, nd_free, T, scratch)
+                _close(S, stack, R, te, xe, ve, ve, u, ke, be, nd_lag, nd_free, T, scratch)
                 A.event(S, s0 > 0.0, te, ve)
                 if fail != FAIL_NONE:
                     t_fail = te
@@ -343,13 +353,13 @@ def _run(p, out, status):
         if fail != FAIL_NONE:
             break
         if not abs(x) <= limit:                  # NaN and inf fail too
-            _close(S, stack, R, t_next, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
+            _close(S, stack, R, t_next, x, v, v, u, ke, be, nd_lag, nd_free, T, scratch)
             fail, t_fail = FAIL_DIVERGED, t_next
             break
     if live:
         store(S, stack, st)
     if fail == FAIL_NONE:
-        _close(S, stack, R, t_end, x, v, u, ke, be, nd_lag, nd_free, T, scratch)
+        _close(S, stack, R, t_end, x, v, v, u, ke, be, nd_lag, nd_free, T, scratch)
     _end_phase(S)
     finish(S, stack, out, status, fail, t_fail, events)
 
