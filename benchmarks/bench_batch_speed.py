@@ -10,7 +10,10 @@ runs the kernel keeps (the ones it flags go to the scalar path in :func:`semidam
   limit, saturation and anti-windup on and off);
 - the realistic UR10 actuator of the ``ur10-*-real`` scenarios on every run (8 ms lag,
   one period of delay, 0.25 m/s² acceleration limit), ideal sensors, k_e, b_e, b_f and
-  λ random: the goal's case, the speed-mode loop with lag and acceleration limit.
+  λ random: the goal's case, the speed-mode loop with lag and acceleration limit;
+- the ``ur10-plate-semiactive`` and ``ur10-balloon-semiactive`` scenarios themselves (the
+  ideal follower, lag 0, with the LS learner of section 4), k_e, b_e and λ random: issue
+  11's example sweep.
 
 Run from the repository root: ``python -m benchmarks.bench_batch_speed`` (``make bench``).
 """
@@ -27,6 +30,7 @@ from ._common import best_of, print_table, sig
 
 N_RANDOM = 300         # scenarios of the test set, timed on both paths
 N_REAL = 300           # scenarios with the realistic actuator, timed on both paths
+N_FOLLOW = 300         # ur10-*-semiactive variants (the ideal follower), timed on both paths
 
 
 def real_scenarios(n: int, seed: int = 3):
@@ -45,6 +49,22 @@ def real_scenarios(n: int, seed: int = 3):
         o["controller.bf"] = float(rng.uniform(100, 2000) if plate else rng.uniform(20, 600))
         o["controller.lam"] = float(rng.choice([0.0, np.exp(rng.uniform(np.log(1e4), np.log(1e6)))]))
         out.append(sd.load_scenario("ur10-plate-semiactive-real" if plate else "ur10-balloon-semiactive-real", o))
+    return out
+
+
+def follower_scenarios(n: int, seed: int = 5):
+    """n variants of ur10-plate-semiactive and ur10-balloon-semiactive as they are (ideal
+    follower, LS learner), k_e, b_e and λ random over the ranges of issue 11's sweep."""
+    import semidamp as sd
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        plate = rng.random() < 0.5
+        o = {"environment.stiffness": float(np.exp(rng.uniform(np.log(1e3), np.log(3e5)) if plate
+                                                   else rng.uniform(np.log(1e3), np.log(4e3)))),
+             "environment.damping": float(rng.uniform(0, 40)),
+             "controller.lam": float(np.exp(rng.uniform(np.log(1e4), np.log(1e7))))}
+        out.append(sd.load_scenario("ur10-plate-semiactive" if plate else "ur10-balloon-semiactive", o))
     return out
 
 
@@ -83,7 +103,8 @@ def main() -> None:
     sys.path.insert(0, "tests")
     from test_batch_speed import random_scenarios
     print("### compiled speed-mode loop against the scalar path (one core)\n")
-    rows = compare("test set", random_scenarios(N_RANDOM)) + compare("UR10 lag + accel. limit", real_scenarios(N_REAL))
+    rows = (compare("test set", random_scenarios(N_RANDOM)) + compare("UR10 lag + accel. limit", real_scenarios(N_REAL))
+            + compare("ur10-*-semiactive (ideal follower)", follower_scenarios(N_FOLLOW)))
     print_table(("path", "work", "time", "periods/s", "goal", "ratio", "largest rel. difference"), rows)
 
 

@@ -184,8 +184,7 @@ def test_the_ideal_follower_equals_the_scalar_path(followed):
         bad = [(k, m[k], ref[k]) for k in METRIC_KEYS + RESOLUTION_KEYS if not _close(m[k], ref[k])]
         assert not bad, (scn.name, bad)
     assert left >= len(followed) // 4, left
-    # flagged (then run on the scalar path): peaks that tie to rounding in a limit cycle, and a
-    # last excursion out of the settling band that is a left limit alone (accum.band_left):
-    # 5 of the first 40, 17 of the first 200
+    # flagged (then run on the scalar path): peaks that tie to rounding in a limit cycle, and one
+    # flat-topped peak: 2 of the first 40, 11 of the first 200, 38 of the 1,000
     flagged = sum(1 for row in followed if row[2])
-    assert flagged <= max(5, len(followed) * 15 // 100), flagged
+    assert flagged <= max(4, len(followed) * 6 // 100), flagged

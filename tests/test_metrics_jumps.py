@@ -34,3 +34,38 @@ def test_the_peak_next_to_a_jump_is_the_left_limit():
         assert abs(m["peak_force_N"] - sup) <= 1e-12 * sup, (name, m["peak_force_N"], sup)
         t = m["peak_time_s"]
         assert abs(t / scn.controller.period - round(t / scn.controller.period)) < 1e-9   # at a sample instant
+
+
+def _exact_settled_at(res, fd: float, band: float) -> float:
+    """The last instant with |F − F_d| > band, from the rows of a lag-0 run: F is linear in
+    t on each grid interval (ẋ held), so the exit from the band after the last bad row is
+    a linear root; a bad left limit alone at a row means F jumped into the band there."""
+    last = None                                   # (t, kind, data) of the last bad instant
+    for seg in res.segments:
+        if not seg.contact or len(seg.t) < 2:
+            continue
+        t, x, v = seg.t, seg.z[:, 0], seg.z[:, 1]
+        F = seg.ke * x + seg.be * v
+        for k in range(len(t)):
+            if k > 0 and t[k] > t[k - 1] and abs(seg.ke * x[k] + seg.be * v[k - 1] - fd) > band:
+                last = (t[k], "left", None)
+            if abs(F[k] - fd) > band:
+                last = (t[k], "row", (seg, k))
+    t_bad, kind, data = last
+    if kind == "left":
+        return t_bad
+    seg, k = data
+    F0 = seg.ke * seg.z[k, 0] + seg.be * seg.z[k, 1]
+    level = fd + band if F0 > fd else fd - band
+    return seg.t[k] + (level - F0) / (seg.ke * seg.z[k, 1])          # F(t) = F0 + k_e ẋ_k (t − t_k)
+
+
+def test_settling_counts_the_instant_just_before_a_jump_into_the_band():
+    from semidamp.analysis.metrics import SETTLING_BAND
+    for name in ("ur10-balloon-bf50", "ur10-balloon-semiactive"):
+        scn = sd.load_scenario(name, {"estimator.method": "none"})
+        res = sd.simulate(scn)
+        m = sd.contact_metrics(res)
+        fd = scn.controller.force_desired
+        want = _exact_settled_at(res, fd, SETTLING_BAND * fd)
+        assert m["settled_at_s"] is not None and abs(m["settled_at_s"] - want) <= 1e-9 * want, (name, m, want)

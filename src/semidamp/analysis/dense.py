@@ -254,6 +254,21 @@ class DenseRefiner(Integrals):
             return self._brent_extrema(i, lo, hi, key, sign)
         return best_on_intervals(seg.t[j], seg.t[j + 1], ser, lo, hi, key, sign, task)[:2]
 
+    def left_limits(self, rows: np.ndarray) -> np.ndarray:
+        """F_e [N] at the end of the grid intervals that end at ``rows`` (each preceded by a
+        row of its segment), from each interval's series: the row's own F_e unless the
+        state jumps there (the ideal speed-mode follower), where it is the left limit.
+        Rows of a segment with no series (an ODE segment: no jumps) give the row's F_e."""
+        out = self.log.force[rows].astype(float)
+        seg_of = np.searchsorted(self.start, rows, side="right") - 1
+        for i in np.unique(seg_of):
+            ser = self._series(int(i))
+            if ser is None:
+                continue
+            r = np.flatnonzero(seg_of == i)
+            out[r] = ser["force"][rows[r] - 1 - self.start[i]].sum(axis=1)
+        return out
+
     def _brent_extrema(self, i, lo, hi, key, sign):
         """Bounded Brent search of sign·key on [lo, hi] of segment i, plus both ends
         (see :func:`~semidamp.analysis.intervals.brent_extrema`)."""
@@ -281,7 +296,10 @@ class DenseRefiner(Integrals):
         t0, dt = float(seg.t[j[0]]), float(seg.t[j[0] + 1] - seg.t[j[0]])
         c = (sgn * ser["force"][0]).tolist()
         c[0] -= level
-        root = scalar_root(c, (ta - t0) / dt, min((tb - t0) / dt, 1.0))
+        ua = (ta - t0) / dt
+        if sum(ci * ua ** i for i, ci in enumerate(c)) <= 0.0:
+            return ta                            # F jumped into the band at ta (a left limit was out)
+        root = scalar_root(c, ua, min((tb - t0) / dt, 1.0))
         if root is None:
             return tb
         return ta if root == (ta - t0) / dt else t0 + root * dt

@@ -286,6 +286,15 @@ def _settled_at(log, ref, ext: _Extrema, settle: list[tuple], t_fc: float, fd: f
         for te, fe in ext.get(spec):
             pos = lo + int(np.searchsorted(t[lo:hi], te, side="right"))
             extra.append((pos, te, len(extra), fe, int(piece[lo])))
+    # left limits out of the band at a row inside it: F jumped into the band there (the ideal
+    # speed-mode follower's velocity jumps at every sample), an instant out of it just before
+    inner = rows[(rows > first) & (piece[rows] == piece[rows - 1]) & log.in_contact[rows]
+                 & (t[rows] > t[rows - 1]) & (np.abs(force[rows] - fd) <= band)]
+    if len(inner) and ext.ref.refined:
+        fl = ext.ref.left_limits(inner)
+        for r in np.flatnonzero(np.abs(fl - fd) > band):
+            k = int(inner[r])
+            extra.append((k, float(t[k]), len(extra), float(fl[r]), int(piece[k])))
     extra.sort(key=lambda e: e[:3])
     ext_bad = [e for e in extra if e[1] >= t_fc and abs(e[3] - fd) > band]
     g = int(bad[-1]) if len(bad) else None

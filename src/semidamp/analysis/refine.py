@@ -82,6 +82,10 @@ class SampleRefiner:
         key = np.broadcast_to(np.asarray(key), (len(peak),))
         return self.log.t[peak], np.where(key == "x", self.log.x[peak], self.log.force[peak])
 
+    def left_limits(self, rows: np.ndarray) -> np.ndarray:
+        """F_e [N] at the end of the grid intervals that end at ``rows``: here the samples."""
+        return self.log.force[rows].astype(float)
+
     def crossing(self, piece: int, ta: float, tb: float, fa: float, fb: float, sgn: float, level: float) -> float:
         """Instant in [ta, tb] where sgn·F_e − level falls through zero (here linearly
         interpolated between the samples).

@@ -40,8 +40,8 @@ _PROM, _BAND = PROMINENCE, SETTLING_BAND
  PH_ON, PH_ROW, PH_F0, PH_GMAX, PH_GMAX_T, PH_RMAX, PH_RMAX_T,
  PL_VAL, PL_N, PL_T, PREV_D, PREV_D_SET, IM_L, IM_L_T, IM_R, IM_R_T, XIM,
  EXT_KIND, EXT_F, EXT_T, ST_ON, ST_T, ST_F, ST_SEG, ST_PEND, SETTLED, ST_ANY,
- NSTACK, UNDECIDED, CERT, FALLBACK, SEG, INCON, T_END, PH_T0, XIM_L, XP1, XP2, EXT_V0, EXT_V1, LL_T) = range(63)
-N_SLOTS = 63
+ NSTACK, UNDECIDED, CERT, FALLBACK, SEG, INCON, T_END, PH_T0, XIM_L, XP1, XP2, EXT_V0, EXT_V1) = range(62)
+N_SLOTS = 62
 #: Capacity of the prominence stack.
 STACK = 64
 _P, _R, _RT, _GAP, _LPROM, _DONE, _FLAT = range(7)
@@ -52,7 +52,7 @@ def new_state(fd):
     """A fresh state of a run with F_d = ``fd`` [N]: (S, stack)."""
     S = np.zeros(N_SLOTS)
     S[FD] = fd
-    for i in (TFC, FIRST_REL, LAST_CON, AIR_REL, SETTLED, ST_T, PEAK_T, EXT_V1, LL_T):
+    for i in (TFC, FIRST_REL, LAST_CON, AIR_REL, SETTLED, ST_T, PEAK_T, EXT_V1):
         S[i] = math.nan
     for i in (PEAK, POST, XMAX):
         S[i] = -math.inf
@@ -186,9 +186,9 @@ def interval(S, M, c, k, ke, be, t0, x0, v0, t1, x1, v1, u, u_right, nodes, hn):
 @njit(cache=True, inline="always")
 def band_left(fe, f, fd):
     """Is F's left limit fe [N] at a row out of the settling band while the row's F = f [N]
-    is in it? Only where ẋ jumps at the row (the ideal follower of speed mode): the scalar
-    refiner may then take fe as the last excursion, which the figures here do not
-    reproduce (:func:`finish` flags the run when it is the last one)."""
+    is in it? Only where ẋ jumps at the row (the ideal follower of speed mode): F jumps into
+    the band there, and the instant just before is out of it (``contact_metrics`` takes
+    it so)."""
     band = _BAND * fd
     return abs(fe - fd) > band and abs(f - fd) <= band
 
@@ -237,9 +237,9 @@ def row(S, stack, t, x, f, M, c, k, ke, be, tr, xr, vr, u):
             if abs(S[EXT_F] - fd) > band and abs(S[EXT_V0] - fd) <= band and abs(S[EXT_V1] - fd) <= band:
                 S[FALLBACK] = max(S[FALLBACK], 2.0)                    # an excursion out of the band between two rows
             _settle(S, S[EXT_T], S[EXT_F], seg, M, c, k, ke, be, tr, xr, vr, u)
-        _settle(S, t, f, seg, M, c, k, ke, be, tr, xr, vr, u)
         if S[INCON] == 1.0 and band_left(S[EXT_V1], f, S[FD]):
-            S[LL_T] = t
+            _settle(S, t, S[EXT_V1], seg, M, c, k, ke, be, tr, xr, vr, u)    # out just before t: settled at t
+        _settle(S, t, f, seg, M, c, k, ke, be, tr, xr, vr, u)
     S[EXT_V1] = math.nan                             # read once: by the row after its interval
     S[EXT_KIND] = 0.0
     S[T_PREV], S[F_PREV], S[SEG_PREV] = t, f, seg
@@ -389,8 +389,6 @@ def finish(S, stack, out):
         out[O_LAST] = (tfc if math.isnan(S[LAST_CON]) else S[LAST_CON]) if S[INCON] == 1.0 else nan
     if S[CERT] < _PROM * S[FSCALE]:
         S[FALLBACK] = max(S[FALLBACK], 5.0)
-    if not math.isnan(S[LL_T]) and not S[LL_T] < S[ST_T]:
-        S[FALLBACK] = max(S[FALLBACK], 7.0)          # the last excursion out of the band is a left limit
     for i in range(out.shape[0]):
         if not math.isfinite(out[i]):
             out[i] = nan

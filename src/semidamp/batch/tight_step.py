@@ -44,7 +44,7 @@ _P, _GAP, _DONE = 0, 3, 5          # the stack columns of accum (_P, _GAP, _DONE
 #: What :func:`plain` made of a period: special (nothing done), plain (all done), and the
 #: bits of what :func:`rare` still has to do on ``S``: an excursion out of the settling band
 #: between two rows (``S[FALLBACK]``), the plateau, the gap and the prominence stack.
-SPECIAL, PLAIN, EXCURSION, STACK, LEFT = 0, 1, 2, 4, 8
+SPECIAL, PLAIN, EXCURSION, STACK = 0, 1, 2, 4
 _W0, _W1, _W2, _W3, _W4 = (float(w) for w in A.GL_WEIGHTS)
 
 
@@ -168,6 +168,8 @@ def plain(st, ctx, nd, h, M, c, kk, ke, be, has, rt, rx, rv, uh, fc, t, x, v, fc
     dt = t - rt
     if not has or nrows == 0.0 or abs(dt - h) > 1e-9 * h or abs(f) > fscale or (incon and ph_row < 2.0):
         return SPECIAL, st
+    if incon and st_on and A.band_left(ke * x + be * v, f, fd):
+        return SPECIAL, st                         # F jumps into the settling band here: accum's row
     special = False
     # the interval [rt, t]: ∫|F_c ẋ| dt (nodes v0..v4), ∫(F − F_d)² dt, extrema
     m0 = uh - c * rv - kk * rx                   # M ẍ at both ends
@@ -242,8 +244,6 @@ def plain(st, ctx, nd, h, M, c, kk, ke, be, has, rt, rx, rv, uh, fc, t, x, v, fc
         fe = ke * x + be * v                       # F at the end (accum's interval: a left limit)
         if fe > im_r:
             im_r, im_r_t = fe, t
-        if st_on and A.band_left(fe, f, fd):
-            code |= LEFT                           # accum's row: S[LL_T]
         xim_l, xim = xim, -math.inf
         if rv > 0.0 > v:
             xim = xs0
@@ -287,8 +287,6 @@ def rare(S, stack, st, ctx, code, t, f):
      ph_row, xp1, xp2, ph_gmax, ph_gmax_t, prev_d, prev_d_set, pl_val, pl_n, pl_t, im_l, im_l_t, im_r,
      im_r_t, xim, xim_l, gap, lo_b, hi_b, und) = st
     thr = ctx[7]
-    if code & LEFT:
-        S[A.LL_T] = t
     if code & EXCURSION:
         S[A.FALLBACK] = max(S[A.FALLBACK], 2.0)
     if code & STACK:
