@@ -52,7 +52,7 @@ def new_state(fd):
     """A fresh state of a run with F_d = ``fd`` [N]: (S, stack)."""
     S = np.zeros(N_SLOTS)
     S[FD] = fd
-    for i in (TFC, FIRST_REL, LAST_CON, AIR_REL, SETTLED, ST_T, PEAK_T):
+    for i in (TFC, FIRST_REL, LAST_CON, AIR_REL, SETTLED, ST_T, PEAK_T, EXT_V1):
         S[i] = math.nan
     for i in (PEAK, POST, XMAX):
         S[i] = -math.inf
@@ -173,11 +173,24 @@ def interval(S, M, c, k, ke, be, t0, x0, v0, t1, x1, v1, u, u_right, nodes, hn):
         S[EXT_KIND], S[EXT_F], S[EXT_T] = 1.0, fs, t0 + ts
         if df0 > 0.0:
             S[IM_R], S[IM_R_T] = fs, t0 + ts
+    fe = ke * x1 + be * v1                           # F at the end: the row's F, or its left limit where
+    if fe > S[IM_R]:                                 # ẋ jumps there (the ideal follower of speed mode)
+        S[IM_R], S[IM_R_T] = fe, t1
     S[XIM_L], S[XIM] = S[XIM], -math.inf
     if v0 > 0.0 > v1:                                # an interior maximum of x
         ts = root_of(0, M, c, k, ke, be, x0, v0, u, 0.0, 0.0, dt)
         S[XIM] = held_eval(M, c, k, x0, v0, u, ts)[0]
     S[EXT_V0], S[EXT_V1] = ke * x0 + be * v0, ke * x1 + be * v1
+
+
+@njit(cache=True, inline="always")
+def band_left(fe, f, fd):
+    """Is F's left limit fe [N] at a row out of the settling band while the row's F = f [N]
+    is in it? Only where ẋ jumps at the row (the ideal follower of speed mode): F jumps into
+    the band there, and the instant just before is out of it (``contact_metrics`` takes
+    it so)."""
+    band = _BAND * fd
+    return abs(fe - fd) > band and abs(f - fd) <= band
 
 
 @njit(cache=True)
@@ -224,7 +237,10 @@ def row(S, stack, t, x, f, M, c, k, ke, be, tr, xr, vr, u):
             if abs(S[EXT_F] - fd) > band and abs(S[EXT_V0] - fd) <= band and abs(S[EXT_V1] - fd) <= band:
                 S[FALLBACK] = max(S[FALLBACK], 2.0)                    # an excursion out of the band between two rows
             _settle(S, S[EXT_T], S[EXT_F], seg, M, c, k, ke, be, tr, xr, vr, u)
+        if S[INCON] == 1.0 and band_left(S[EXT_V1], f, S[FD]):
+            _settle(S, t, S[EXT_V1], seg, M, c, k, ke, be, tr, xr, vr, u)    # out just before t: settled at t
         _settle(S, t, f, seg, M, c, k, ke, be, tr, xr, vr, u)
+    S[EXT_V1] = math.nan                             # read once: by the row after its interval
     S[EXT_KIND] = 0.0
     S[T_PREV], S[F_PREV], S[SEG_PREV] = t, f, seg
     if S[INCON] == 0.0:
