@@ -96,7 +96,8 @@ def test_every_metric_equals_the_scalar_path(compared):
 
 
 @pytest.mark.parametrize("base, overrides, why", [
-    ("ur10-balloon-semiactive-real", {"sim.duration": 0.5}, "speed mode with a sensor model"),
+    ("ur10-balloon-semiactive-real", {"sim.duration": 0.5, "sensor.position_dropout": 0.1},
+     "speed mode with this sensor model: sensor.position_dropout"),
     ("paper-fig4", {"controller.kind": "admittance"}, "baseline"),
     ("paper-fig4", {"controller.surface": "unknown"}, "detects"),
     ("paper-fig4", {"controller.surface": 0.002}, "believes elsewhere"),

@@ -26,6 +26,7 @@ from tests.test_batch import _close as close  # noqa: E402  (the same 1e-9 rule)
 
 N = int(os.environ.get("BATCH_N", "60"))
 N_FOLLOW = int(os.environ.get("BATCH_N", "40"))    # the ideal-follower set (batch-check: BATCH_N)
+N_SENSE = int(os.environ.get("BATCH_N", "30"))     # the sensor-model set (batch-check: BATCH_N)
 BASES = ("ur10-balloon-semiactive", "ur10-balloon-bf50", "ur10-balloon-bf500", "ur10-plate-semiactive",
          "ur10-plate-bf1800", "ur10-balloon-semiactive-real", "ur10-plate-semiactive-real")
 _IDEAL = {"estimator.method": "none", "sensor.force_period": 0.0, "sensor.force_noise": 0.0,
@@ -138,10 +139,10 @@ def test_run_routes_speed_mode_and_falls_back_with_a_reason():
     ok = sd.load_scenario("ur10-balloon-bf50-real", dict(_IDEAL, **{"sim.duration": 1.5}))
     learner = sd.load_scenario("ur10-balloon-bf50-real", dict(_IDEAL, **{"sim.duration": 0.5,
                                                                           "estimator.method": "rls"}))
-    real = sd.load_scenario("ur10-balloon-bf50-real", {"sim.duration": 0.5})
+    real = sd.load_scenario("ur10-balloon-bf50-real", {"sim.duration": 0.5, "sensor.force_quantization": 0.01})
     assert batch.unsupported(ok) is None
     assert "learner" in batch.unsupported(learner) and "speed mode" in batch.unsupported(learner)
-    assert "sensor" in batch.unsupported(real)
+    assert "sensor.force_quantization = 0.01" in batch.unsupported(real)
     got = batch.run([ok, learner, real])
     assert [g[3] for g in got] == ["batch", "scalar", "scalar"]
     for scn, (m, *_rest) in zip((learner, real), got[1:]):
@@ -188,3 +189,67 @@ def test_the_ideal_follower_equals_the_scalar_path(followed):
     # flat-topped peak: 2 of the first 40, 11 of the first 200, 38 of the 1,000
     flagged = sum(1 for row in followed if row[2])
     assert flagged <= max(4, len(followed) * 6 // 100), flagged
+
+
+def sensed_scenarios(n: int, seed: int = 7):
+    """The five ``ur10-*-real`` scenarios (noise, a 15 Hz low-pass on F, an 8 ms lag, one
+    period of delay, 0.25 m/s²), then n − 5 seeded variants: k_e, b_e, λ, the sensor seed,
+    an offset on F, a drift of x, the force sensor's period, a low-pass on ẋ, and a third
+    with the ideal follower."""
+    rng = np.random.default_rng(seed)
+    names = [n[0] for n in sd.list_scenarios() if n[0].endswith("-real")]
+    out = [sd.load_scenario(name) for name in names][:n]
+    while len(out) < n:
+        o = {"environment.stiffness": float(np.exp(rng.uniform(np.log(1e3), np.log(3e5)))),
+             "environment.damping": float(rng.uniform(0, 40)), "sensor.seed": int(rng.integers(0, 5)),
+             "controller.lam": float(rng.choice([0.0, np.exp(rng.uniform(np.log(1e4), np.log(1e7)))])),
+             "sim.duration": float(rng.uniform(1, 4))}
+        if rng.random() < 0.3:
+            o["sensor.force_bias"] = float(rng.uniform(-1, 1))
+        if rng.random() < 0.3:
+            o["sensor.position_drift"] = float(rng.uniform(-1e-4, 1e-4))
+        if rng.random() < 0.3:
+            o["sensor.force_period"] = float(rng.choice([0.0, 0.02, 0.005]))
+        if rng.random() < 0.3:
+            o["sensor.velocity_cutoff"] = float(rng.uniform(1, 20))
+        if rng.random() < 0.3:
+            o.update({"actuator.lag": 0.0, "actuator.accel_limit": math.inf})
+        out.append(sd.load_scenario(str(rng.choice(names)), o))
+    return out
+
+
+def test_a_sensor_model_equals_the_scalar_path():
+    # the law, the speed mode and the learner read the measured x, ẋ, F (noise drawn as the
+    # scalar path draws it); the robot and the figures stay on the true state
+    scns = sensed_scenarios(N_SENSE)
+    assert all(batch.unsupported(s) is None and not s.sensor.ideal for s in scns)
+    got = batch.run(scns, fallback=False)
+    flags = [r is None for r in speed.run_speed(scns)]
+    for scn, (m, ok, msg, path), flag in zip(scns, got, flags):
+        assert path == "batch"
+        if flag:
+            continue
+        res = sd.simulate(scn)
+        ref = sd.contact_metrics(res)
+        assert (ok, msg) == (res.success, res.message), scn
+        bad = [(k, m[k], ref[k]) for k in METRIC_KEYS + RESOLUTION_KEYS if not _close(m[k], ref[k])]
+        assert not bad, (scn.name, bad)
+    assert sum(flags) <= max(2, len(scns) * 4 // 100), sum(flags)      # 0 of 300 here
+
+
+def test_the_noise_is_what_the_scalar_path_draws():
+    # one generator per run, seeded with sensor.seed, every channel in the order of the reads
+    from semidamp.batch import sensing
+    from semidamp.sensors import make_sensors
+    scn = sd.load_scenario("ur10-plate-semiactive-real", {"sensor.force_period": 0.02})
+    T = scn.controller.period
+    Z, index = sensing.noise_table([scn], [400])
+    q, st, zi = sensing.row(scn.sensor, T), sensing.new_state(), 0
+    suite = make_sensors(scn.sensor)
+    rng = np.random.default_rng(3)
+    for k in range(400):
+        x, v, f = rng.normal(size=3)
+        want = suite.read(k * T, x, v, f, T)
+        xm, vm, fm, zi = sensing.measure(q, k * T, x, v, f, Z[index[0]], zi, st)
+        assert (xm, vm, fm) == want, k
+    assert zi == 2 * 400 + 200           # position and velocity every period, the force every other

@@ -34,9 +34,13 @@ scalar loop logs them; a peak of F next to a jump is that one-sided limit (accum
 interval offers each interval's end as a candidate), and a run whose last excursion out
 of the settling band is such a limit alone is flagged (``accum.band_left``).
 
-Not here (they run on the scalar path, see :func:`unsupported`): the other learners, a
-sensor model, the unilateral surface, and controllers other than the paper's with the
-surface known.
+A sensor model (:mod:`~semidamp.batch.sensing`: sample-and-hold, offset, noise and
+low-pass per channel, the ``ur10-*-real`` scenarios') gives the law, the speed mode and
+the learner the measured x, ẋ and F; the robot and the figures stay on the true state.
+
+Not here (they run on the scalar path, see :func:`unsupported`): the other learners, the
+sensor stages of :func:`~semidamp.batch.sensing.unsupported`, the unilateral surface, and
+controllers other than the paper's with the surface known.
 """
 
 from __future__ import annotations
@@ -47,11 +51,12 @@ import numpy as np
 from numba import njit
 
 from . import accum as A
-from .held import held_eval
 from .learn import ls_update
-from .locate import candidate, root_of
+from .locate import candidate
 from .sampled import FAIL_DIVERGED, FAIL_NONE, P_SIZE, ST_SIZE, _law, count_event, finish
-from .speed_pieces import CONST, LAG, accel, advance, held_form, locate_piece, node_table, pieces
+from .sensing import SN_SIZE, measure
+from .sensing import new_state as sensor_state
+from .speed_pieces import CONST, LAG, accel, advance, energy, held_form, locate_piece, node_table, pieces
 from .tight_step import PLAIN, SPECIAL, context, load, nodes_of, plain, rare, store
 
 __all__ = ["unsupported", "parameters", "run_speed", "run_speed_batch", "PS_SIZE"]
@@ -59,8 +64,9 @@ __all__ = ["unsupported", "parameters", "run_speed", "run_speed_batch", "PS_SIZE
 #: Parameter slots: the force loop's (:data:`~semidamp.batch.sampled.P_SIZE`), then
 #: M_c (admittance mass), τ (lag), a (acceleration limit), d (delay, periods),
 #: v_max, anti-windup (0/1), and the learner: ls (0/1), its period, k_min, k₀, b₀,
-#: p0_k, p0_b.
-PS_SIZE = P_SIZE + 13
+#: p0_k, p0_b, then the sensor row (:data:`~semidamp.batch.sensing.SN_SIZE`).
+PS_SIZE = P_SIZE + 13 + SN_SIZE
+_SN = P_SIZE + 13
 _MC, _LAG, _ACC, _DELAY, _VMAX, _AW, _EST, _EP, _KMIN, _K0, _B0, _P0K, _P0B = range(P_SIZE, P_SIZE + 13)
 #: Peaks closer than this (relative) tie: see :func:`_tie`.
 TIE = 1e-12
@@ -87,8 +93,10 @@ def unsupported(scenario) -> str | None:
     if scenario.estimator.method not in ("none", "ls"):
         return (f"speed mode with a learner (estimator.method = {scenario.estimator.method}): "
                 "not in the batched kernel yet")
-    if not scenario.sensor.ideal:
-        return "speed mode with a sensor model: not in the batched kernel yet"
+    from .sensing import unsupported as sensor_unsupported
+    why = sensor_unsupported(scenario.sensor)
+    if why:
+        return f"speed mode with this sensor model: {why}"
     if scenario.environment.unilateral:
         return "speed mode on a unilateral surface (a second guard): not in the batched kernel yet"
     if c.kind != "paper":
@@ -111,38 +119,11 @@ def parameters(scenario) -> np.ndarray:
     speed = make_speed_mode(scenario, make_controller(scenario))
     p = np.zeros(PS_SIZE)
     p[:P_SIZE] = force_parameters(scenario)
-    p[P_SIZE:] = (speed.mass, a.lag, a.accel_limit, a.delay, speed.max_speed, 1.0 if speed.anti_windup else 0.0,
-                  1.0 if e.method == "ls" else 0.0, e.period, e.k_min, e.k0, e.b0, e.p0_k, e.p0_b)
+    p[P_SIZE:_SN] = (speed.mass, a.lag, a.accel_limit, a.delay, speed.max_speed, 1.0 if speed.anti_windup else 0.0,
+                     1.0 if e.method == "ls" else 0.0, e.period, e.k_min, e.k0, e.b0, e.p0_k, e.p0_b)
+    from .sensing import row
+    p[_SN:] = row(scenario.sensor, scenario.controller.period)
     return p
-
-
-@njit(cache=True)
-def _energy(S, M, c, k, ke, be, x0, v0, x1, v1, uh, fc, fc_right, dt, nodes):
-    """∫|F_c ẋ| dt [J] over one interval of length dt [s] with F_c = ``fc`` [N] held while
-    the robot moves as the held-input plant (M, c, k, uh) (``nodes``: its table for dt);
-    ``fc_right`` is the command logged at the end row. The split rule of
-    ``accum.interval`` (and of the dense refiner), with F_c apart from the plant's input."""
-    if fc == 0.0:
-        return
-    p0, p1 = fc * v0, fc_right * v1
-    pos, neg = p0 > 0.0 or p1 > 0.0, p0 < 0.0 or p1 < 0.0
-    gl, turn = 0.0, False
-    for j in range(5):
-        vj = nodes[j, 3] * x0 + nodes[j, 4] * v0 + nodes[j, 5] * uh
-        pj = fc * vj
-        gl += A.GL_WEIGHTS[j] * abs(pj)
-        pos, neg, turn = pos or pj > 0.0, neg or pj < 0.0, turn or vj * v0 < 0.0
-    if pos and neg:                              # cut at the turning point of x, if any
-        if v0 * v1 < 0.0:
-            ts = root_of(0, M, c, k, ke, be, x0, v0, uh, 0.0, 0.0, dt)
-            xs = held_eval(M, c, k, x0, v0, uh, ts)[0]
-            S[A.ENERGY] += abs(fc) * (abs(xs - x0) + abs(x1 - xs))
-        else:
-            S[A.ENERGY] += abs(fc) * abs(x1 - x0)
-            if turn:
-                S[A.FALLBACK] = max(S[A.FALLBACK], 1.0)     # ẋ turns twice inside
-    else:
-        S[A.ENERGY] += gl * dt
 
 
 @njit(cache=True)
@@ -193,7 +174,7 @@ def _close(S, stack, R, t, x, v, v_row, fc, ke, be, nd_lag, nd_free, T, scratch)
         e, fb = S[A.ENERGY], S[A.FALLBACK]
         A.interval(S, M, c, k, ke, be, rt, rx, rv, t, x, v, uh, uh, nd, hn)
         S[A.ENERGY], S[A.FALLBACK] = e, fb      # the plant's input is not F_c: ∫|F_c ẋ| is ours
-        _energy(S, M, c, k, ke, be, rx, rv, x, v, uh, rfc, fc, dt, nd)
+        energy(S, M, c, k, ke, be, rx, rv, x, v, uh, rfc, fc, dt, nd)
     _row(S, stack, t, x, v_row, ke, be, M, c, k, rt, rx, rv, uh)
 
 
@@ -205,7 +186,7 @@ def _open(R, t, x, v, kind, w, fc):
 
 
 @njit(cache=True)
-def _run(p, out, status):
+def _run(p, out, status, Z):
     """One run of parameters p (:data:`PS_SIZE`) into its figures ``out`` and ``status``:
     ``sim.velocity.speed_plant`` driven by ``sim.common.sampler`` and
     :class:`~semidamp.control.speed.SpeedMode`, period by period."""
@@ -235,6 +216,8 @@ def _run(p, out, status):
     head = 0
     dv = acc * T
     follows = lag == 0.0 and not math.isfinite(acc)
+    q, sst, zi = p[_SN:], sensor_state(), 0      # the sensor row, its channels' state, the next draw
+    ideal = q[0] == 1.0
     scratch = np.empty((5, 6))
     R = np.zeros(7)                              # the open interval's first row (see _close)
     R[6] = lag
@@ -250,15 +233,18 @@ def _run(p, out, status):
         if t_next > t_end:
             t_next = t_end
         F = ke * x + be * v
-        if learns and x >= 0.0:                  # Learning.observe: the controller sees contact
+        xm, vm, Fm = x, v, F                     # sim.common.sampler: what the PC measures
+        if not ideal:
+            xm, vm, Fm, zi = measure(q, t, x, v, F, Z, zi, sst)
+        if learns and xm >= 0.0:                 # Learning.observe: the controller sees contact
             if t_first == math.inf:
                 t_first = t_due = t
             if t >= t_due - 1e-12 * max(1.0, abs(t)):
-                k_hat = ls_update(L, x, v, F, k_hat, k_min)
+                k_hat = ls_update(L, xm, vm, Fm, k_hat, k_min)
                 pl[2] = k_hat if k_hat > k_min and k_hat < math.inf else k_min    # x_fd = F_d/k (eq. 5)
                 t_due = t_first + (math.floor((t - t_first) / ep + 1e-9) + 1) * ep
-        u = _law(pl, t, x, v, F)
-        vr = v_cmd + T * (u - F) / Mc           # section 5.2: v_cmd,k = v_cmd,k−1 + T (F_c − F)/M
+        u = _law(pl, t, xm, vm, Fm)
+        vr = v_cmd + T * (u - Fm) / Mc          # section 5.2: v_cmd,k = v_cmd,k−1 + T (F_c − F)/M
         if aw:                                   # anti-windup: the acceleration the robot applies
             if vr > v_cmd + dv:
                 vr = v_cmd + dv
@@ -365,11 +351,19 @@ def _run(p, out, status):
 
 
 @njit(cache=True)
-def run_speed_batch(P, OUT, STATUS):
-    """Run every row of P (parameters, :data:`PS_SIZE` columns) into OUT
-    (``accum.N_OUT`` figures) and STATUS (``sampled.ST_SIZE`` values)."""
+def _batch(P, OUT, STATUS, Z, index):
     for i in range(P.shape[0]):
-        _run(P[i], OUT[i], STATUS[i])
+        _run(P[i], OUT[i], STATUS[i], Z[index[i]])
+
+
+def run_speed_batch(P, OUT, STATUS, Z=None, index=None):
+    """Run every row of P (parameters, :data:`PS_SIZE` columns) into OUT
+    (``accum.N_OUT`` figures) and STATUS (``sampled.ST_SIZE`` values); a run with a sensor
+    model reads its noise from row ``index[i]`` of Z (:func:`~semidamp.batch.sensing.noise_table`;
+    None: no noise)."""
+    if Z is None:
+        Z, index = np.zeros((1, 1)), np.zeros(len(P), dtype=np.int64)
+    _batch(P, OUT, STATUS, Z, index)
 
 
 def run_speed(scenarios, *, fallback: bool = True) -> list:
@@ -393,8 +387,9 @@ def run_speed(scenarios, *, fallback: bool = True) -> list:
     scenarios = list(scenarios)
     if not scenarios:
         return []
+    from .sensing import noise_table
     P = np.stack([parameters(s) for s in scenarios])
     OUT, ST = np.empty((len(P), N_OUT)), np.empty((len(P), ST_SIZE))
-    run_speed_batch(P, OUT, ST)
+    run_speed_batch(P, OUT, ST, *noise_table(scenarios, np.ceil(P[:, 10] / P[:, 9] - 1e-9)))
     return [None if fallback and ST[i, 4] else _figures(OUT[i], ST[i], s.sim.divergence_limit)
             for i, s in enumerate(scenarios)]

@@ -8,7 +8,7 @@ by :func:`advance` (``sim.velocity.advance``, the same operations), and a crossi
 x = 0 is located on that same closed form by the rule of ``sim.events`` (:func:`locate_piece`),
 so the event times are the scalar loop's to the bit. For the metrics a piece is also the
 held-input plant M ẍ + c ẋ + k x = u of :mod:`~semidamp.batch.held` (:func:`held_form`)
-with its node table (:func:`node_table`).
+with its node table (:func:`node_table`), and ∫|F_c ẋ| dt over it (:func:`energy`).
 """
 
 from __future__ import annotations
@@ -18,10 +18,11 @@ import math
 from numba import njit
 
 from . import accum as A
-from .locate import locate_with
+from .held import held_eval
+from .locate import locate_with, root_of
 from .motion import CONST, LAG, PIECE, RAMP, accel, advance
 
-__all__ = ["CONST", "RAMP", "LAG", "advance", "accel", "pieces", "held_form", "node_table", "locate_piece"]
+__all__ = ["CONST", "RAMP", "LAG", "advance", "accel", "pieces", "held_form", "node_table", "locate_piece", "energy"]
 
 
 @njit(cache=True)
@@ -76,3 +77,32 @@ def node_table(kind, lag, h, out):
         else:                            # x = x0 + s v0 + s²/2 a, ẋ = v0 + s a
             out[j, 0], out[j, 1], out[j, 2] = 1.0, s, 0.5 * s * s
             out[j, 3], out[j, 4], out[j, 5] = 0.0, 1.0, s
+
+
+@njit(cache=True)
+def energy(S, M, c, k, ke, be, x0, v0, x1, v1, uh, fc, fc_right, dt, nodes):
+    """∫|F_c ẋ| dt [J] over one interval of length dt [s] with F_c = ``fc`` [N] held while
+    the robot moves as the held-input plant (M, c, k, uh) (``nodes``: its table for dt);
+    ``fc_right`` is the command logged at the end row. The split rule of
+    ``accum.interval`` (and of the dense refiner), with F_c apart from the plant's input."""
+    if fc == 0.0:
+        return
+    p0, p1 = fc * v0, fc_right * v1
+    pos, neg = p0 > 0.0 or p1 > 0.0, p0 < 0.0 or p1 < 0.0
+    gl, turn = 0.0, False
+    for j in range(5):
+        vj = nodes[j, 3] * x0 + nodes[j, 4] * v0 + nodes[j, 5] * uh
+        pj = fc * vj
+        gl += A.GL_WEIGHTS[j] * abs(pj)
+        pos, neg, turn = pos or pj > 0.0, neg or pj < 0.0, turn or vj * v0 < 0.0
+    if pos and neg:                              # cut at the turning point of x, if any
+        if v0 * v1 < 0.0:
+            ts = root_of(0, M, c, k, ke, be, x0, v0, uh, 0.0, 0.0, dt)
+            xs = held_eval(M, c, k, x0, v0, uh, ts)[0]
+            S[A.ENERGY] += abs(fc) * (abs(xs - x0) + abs(x1 - xs))
+        else:
+            S[A.ENERGY] += abs(fc) * abs(x1 - x0)
+            if turn:
+                S[A.FALLBACK] = max(S[A.FALLBACK], 1.0)     # ẋ turns twice inside
+    else:
+        S[A.ENERGY] += gl * dt
