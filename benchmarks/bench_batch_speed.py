@@ -13,7 +13,9 @@ runs the kernel keeps (the ones it flags go to the scalar path in :func:`semidam
   λ random: the goal's case, the speed-mode loop with lag and acceleration limit;
 - the ``ur10-plate-semiactive`` and ``ur10-balloon-semiactive`` scenarios themselves (the
   ideal follower, lag 0, with the LS learner of section 4), k_e, b_e and λ random: issue
-  11's example sweep.
+  11's example sweep;
+- the ``ur10-*-real`` scenarios with their sensor model (noise, a low-pass on F) and
+  variants (``tests/test_batch_speed.py``'s sensed set).
 
 Run from the repository root: ``python -m benchmarks.bench_batch_speed`` (``make bench``).
 """
@@ -31,6 +33,7 @@ from ._common import best_of, print_table, sig
 N_RANDOM = 300         # scenarios of the test set, timed on both paths
 N_REAL = 300           # scenarios with the realistic actuator, timed on both paths
 N_FOLLOW = 300         # ur10-*-semiactive variants (the ideal follower), timed on both paths
+N_SENSE = 300          # ur10-*-real variants with their sensor model, timed on both paths
 
 
 def real_scenarios(n: int, seed: int = 3):
@@ -77,11 +80,13 @@ def compare(label: str, scns) -> list[tuple]:
     import semidamp as sd
     from semidamp.analysis.metrics import METRIC_KEYS
     from semidamp.batch.accum import N_OUT
+    from semidamp.batch.sensing import noise_table
     from semidamp.batch.speed import parameters, run_speed_batch
     P = np.stack([parameters(s) for s in scns])
     OUT, ST = np.empty((len(P), N_OUT)), np.empty((len(P), 5))
-    run_speed_batch(P[:2], OUT[:2], ST[:2])                            # compile (or load the cache)
-    t_kernel, _ = best_of(lambda: run_speed_batch(P, OUT, ST), 3)
+    Z, index = noise_table(scns, np.ceil(P[:, 10] / P[:, 9] - 1e-9))
+    run_speed_batch(P[:2], OUT[:2], ST[:2], Z, index[:2])             # compile (or load the cache)
+    t_kernel, _ = best_of(lambda: run_speed_batch(P, OUT, ST, Z, index), 3)
     t0 = time.perf_counter()
     refs = [sd.contact_metrics(sd.simulate(s)) for s in scns]
     t_scalar = time.perf_counter() - t0
@@ -101,10 +106,11 @@ def compare(label: str, scns) -> list[tuple]:
 
 def main() -> None:
     sys.path.insert(0, "tests")
-    from test_batch_speed import random_scenarios
+    from test_batch_speed import random_scenarios, sensed_scenarios
     print("### compiled speed-mode loop against the scalar path (one core)\n")
     rows = (compare("test set", random_scenarios(N_RANDOM)) + compare("UR10 lag + accel. limit", real_scenarios(N_REAL))
-            + compare("ur10-*-semiactive (ideal follower)", follower_scenarios(N_FOLLOW)))
+            + compare("ur10-*-semiactive (ideal follower)", follower_scenarios(N_FOLLOW))
+            + compare("ur10-*-real with sensors", sensed_scenarios(N_SENSE)))
     print_table(("path", "work", "time", "periods/s", "goal", "ratio", "largest rel. difference"), rows)
 
 
