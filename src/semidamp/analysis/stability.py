@@ -99,15 +99,32 @@ def mode_matrices(scn, contact: bool, bv: float = 0.0, controller=None) -> tuple
         A controller that describes its law (``guards()``, ``law()``); default the
         scenario's hybrid controller with the true k_e.
     """
+    return _matrix(scn, contact, bv, _Loop(scn, controller))
+
+
+class _Loop:
+    """What every mode of one scenario shares, built once: its laws (:func:`mode_laws`),
+    the plant, and in speed mode the :class:`~semidamp.control.speed.SpeedMode`."""
+
+    def __init__(self, scn, controller=None) -> None:
+        self.free, self.touch, self.bv_range = mode_laws(scn, controller)
+        self.plant = make_plant(scn.plant)
+        self.speed = None
+        if scn.actuator.mode == "velocity":
+            self.speed = (controller if isinstance(controller, SpeedMode)
+                          else make_speed_mode(scn, _controller(scn, controller)))
+
+
+def _matrix(scn, contact: bool, bv: float, loop: _Loop) -> tuple[str, np.ndarray]:
+    """:func:`mode_matrices` on the shared pieces of ``loop``."""
     e, act = scn.environment, scn.actuator
     T = scn.controller.period
-    free, touch, _ = mode_laws(scn, controller)
+    free, touch = loop.free, loop.touch
     law = touch._replace(bv0=float(bv), bv1=0.0, xc=0.0) if contact else free
     ke, be = (e.stiffness, e.damping) if contact else (0.0, 0.0)
-    plant = make_plant(scn.plant)
+    plant = loop.plant
     if act.mode == "velocity":
-        speed = controller if isinstance(controller, SpeedMode) else make_speed_mode(scn, _controller(scn, controller))
-        return "discrete", speed_matrix(speed, law, ke, be, act.lag, act.delay)
+        return "discrete", speed_matrix(loop.speed, law, ke, be, act.lag, act.delay)
     if T == 0:
         n = 2 + (0 if law.state is None else law.state.size)
         return "continuous", continuous_matrix(plant, law, ke, be, 0.0)[:n, :n]
@@ -165,13 +182,14 @@ def stability(scenario, controller=None) -> dict[str, Any]:
         ``kind``, ``modes`` (per-mode detail: free motion, and contact at each frozen
         b_v) and ``paper_conditions`` (reported, not part of ``stable``).
     """
-    lo, hi = mode_laws(scenario, controller)[2]
+    loop = _Loop(scenario, controller)            # the laws, plant and speed mode, once for every mode
+    lo, hi = loop.bv_range
     bvs = np.linspace(lo, hi, BV_POINTS) if hi > lo else np.array([lo])
     modes = []
-    kind, Phi = mode_matrices(scenario, False, controller=controller)
+    kind, Phi = _matrix(scenario, False, 0.0, loop)
     modes.append({"mode": "free", "b_v": None, **_assess(kind, Phi)})
     for bv in bvs:
-        kind, Phi = mode_matrices(scenario, True, float(bv), controller=controller)
+        kind, Phi = _matrix(scenario, True, float(bv), loop)
         modes.append({"mode": "contact", "b_v": float(bv), **_assess(kind, Phi)})
     stable = all(m["stable"] for m in modes)
     rho = max(m["spectral_radius"] for m in modes) if kind == "discrete" else None
