@@ -10,8 +10,9 @@ commit before the redesign of issue 8. The rule:
   (counts included) may move with round-off, so paths under :func:`chaotic_paths` may
   move numerically (they are listed), but their booleans and verdicts may not;
 - keys only in the new file are allowed (new figures); keys missing are not;
-- numbers a later fix corrected are amended (``tests/golden/amended.json``: each path,
-  its corrected value and the reason), and those compare as above.
+- numbers a later fix corrected are amended (``tests/golden/amended.json``: the fix's
+  reason, and for each path the golden value it replaces and the corrected one; a path
+  whose golden value is not the one recorded is an error), and those compare as above.
 
 Usage: ``python -m tests.golden_check out/metrics.json`` prints every moved number
 and exits 1 on a violation.
@@ -67,14 +68,15 @@ def chaotic_paths(golden: dict) -> list[str]:
 
 def amended(golden: dict) -> dict:
     """The golden numbers with the corrections of :data:`AMENDED` applied (in place)."""
-    for path, value in json.loads(AMENDED.read_text())["values"].items():
+    for path, change in json.loads(AMENDED.read_text())["values"].items():
         keys = [int(i) if i else k for k, i in re.findall(r"([^.\[\]]+)|\[(\d+)\]", path)]
         node = golden
         for k in keys[:-1]:
             node = node[k]
-        if not isinstance(node[keys[-1]], (int, float)) or isinstance(node[keys[-1]], bool):
-            raise ValueError(f"amended path {path} is not a number in the golden file")
-        node[keys[-1]] = value
+        if node[keys[-1]] != change["was"]:
+            raise ValueError(f"amended path {path}: the golden value is {node[keys[-1]]!r}, "
+                             f"the amendment replaces {change['was']!r}")
+        node[keys[-1]] = change["now"]
     return golden
 
 

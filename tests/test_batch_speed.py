@@ -237,11 +237,14 @@ def test_a_sensor_model_equals_the_scalar_path():
     assert sum(flags) <= max(2, len(scns) * 4 // 100), sum(flags)      # 0 of 300 here
 
 
-def test_the_noise_is_what_the_scalar_path_draws():
-    # one generator per run, seeded with sensor.seed, every channel in the order of the reads
+@pytest.mark.parametrize("quiet", [False, True])
+def test_the_noise_is_what_the_scalar_path_draws(quiet):
+    # one generator per run, seeded with sensor.seed, every channel in the order of the reads;
+    # a channel with nothing set returns the true value, as Channel.read does
     from semidamp.batch import sensing
     from semidamp.sensors import make_sensors
-    scn = sd.load_scenario("ur10-plate-semiactive-real", {"sensor.force_period": 0.02})
+    extra = {"sensor.position_noise": 0.0} if quiet else {}
+    scn = sd.load_scenario("ur10-plate-semiactive-real", {"sensor.force_period": 0.02, **extra})
     T = scn.controller.period
     Z, index = sensing.noise_table([scn], [400])
     q, st, zi = sensing.row(scn.sensor, T), sensing.new_state(), 0
@@ -252,4 +255,9 @@ def test_the_noise_is_what_the_scalar_path_draws():
         want = suite.read(k * T, x, v, f, T)
         xm, vm, fm, zi = sensing.measure(q, k * T, x, v, f, Z[index[0]], zi, st)
         assert (xm, vm, fm) == want, k
-    assert zi == 2 * 400 + 200           # position and velocity every period, the force every other
+    assert zi == (1 if quiet else 2) * 400 + 200     # x and ẋ every period (x: none if quiet), F every other
+    P = np.stack([speed.parameters(scn)])
+    with pytest.raises(ValueError, match="need Z"):              # never a read past the draws
+        speed.run_speed_batch(P, np.empty((1, 18)), np.empty((1, 5)))
+    with pytest.raises(ValueError, match="draws a row"):
+        speed.run_speed_batch(P, np.empty((1, 18)), np.empty((1, 5)), Z[:, :10], index)

@@ -25,7 +25,7 @@ def _exact_sup(res) -> float:
 
 
 def test_the_peak_next_to_a_jump_is_the_left_limit():
-    for name in ("ur10-balloon-bf50", "ur10-balloon-semiactive"):
+    for name in ("ur10-balloon-bf50", "ur10-balloon-semiactive", "ur10-balloon-bf500"):
         scn = sd.load_scenario(name, {"sim.duration": 0.8})
         res = sd.simulate(scn)
         m = sd.contact_metrics(res)
@@ -69,3 +69,16 @@ def test_settling_counts_the_instant_just_before_a_jump_into_the_band():
         fd = scn.controller.force_desired
         want = _exact_settled_at(res, fd, SETTLING_BAND * fd)
         assert m["settled_at_s"] is not None and abs(m["settled_at_s"] - want) <= 1e-9 * want, (name, m, want)
+
+
+def test_the_peak_is_the_supremum_on_every_follower_run():
+    # rows and left limits, however far from a prominent grid peak (a short contact phase, a
+    # left limit two intervals before the grid peak, a diverging run's last contact)
+    from tests.test_batch_speed import follower_scenarios
+    for scn in follower_scenarios(25):
+        res = sd.simulate(scn)
+        peak = sd.contact_metrics(res)["peak_force_N"]
+        if peak is None:
+            continue
+        sup = _exact_sup(res)
+        assert abs(peak - sup) <= 1e-12 * abs(sup), (scn.name, peak, sup)

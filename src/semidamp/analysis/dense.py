@@ -8,9 +8,9 @@ its dense output (all DOP853 segments of a run side by side,
 :class:`~semidamp.analysis.odebatch.OdeBatch`). Where the state jumps at a grid row (the
 ideal follower of speed mode: its velocity jumps to the reference at every sample), each
 interval's series is the solution up to the jump, so its end is the one-sided limit
-there: the supremum of F next to a jump is that limit, exactly (a bounded search near a
-discontinuity, used here before, stopped ~3e-7 relative short of it). The integrals are
-in :mod:`semidamp.analysis.integrals`.
+there, exactly (:meth:`DenseRefiner.left_limits`; the refinement of a peak takes it too,
+where a bounded search near a discontinuity, used here before, stopped 1e-9 to 4.5e-3
+relative short of it). The integrals are in :mod:`semidamp.analysis.integrals`.
 """
 
 from __future__ import annotations
@@ -256,8 +256,8 @@ class DenseRefiner(Integrals):
 
     def left_limits(self, rows: np.ndarray) -> np.ndarray:
         """F_e [N] at the end of the grid intervals that end at ``rows`` (each preceded by a
-        row of its segment), from each interval's series: the row's own F_e unless the
-        state jumps there (the ideal speed-mode follower), where it is the left limit.
+        row of its segment), with ẋ from each interval's series: the row's own F_e unless
+        ẋ jumps there (the ideal speed-mode follower), where it is the left limit.
         Rows of a segment with no series (an ODE segment: no jumps) give the row's F_e."""
         out = self.log.force[rows].astype(float)
         seg_of = np.searchsorted(self.start, rows, side="right") - 1
@@ -266,7 +266,10 @@ class DenseRefiner(Integrals):
             if ser is None:
                 continue
             r = np.flatnonzero(seg_of == i)
-            out[r] = ser["force"][rows[r] - 1 - self.start[i]].sum(axis=1)
+            seg = self.segs[int(i)]
+            # x is continuous at a jump (only ẋ jumps): the row's x, and ẋ at the interval's end,
+            # in the operations of F = k_e x + b_e ẋ (the batched kernel's, to the bit)
+            out[r] = seg.ke * self.log.x[rows[r]] + seg.be * ser["xdot"][rows[r] - 1 - self.start[i]].sum(axis=1)
         return out
 
     def _brent_extrema(self, i, lo, hi, key, sign):

@@ -202,10 +202,11 @@ def contact_metrics(log, *, force_desired: float | None = None) -> dict[str, Any
     best_t, best_f = None, -math.inf
     post: list[float] = []
     xmax = -math.inf
+    grid = _with_left_limits(log, ref, force)
     for (lo, hi), (fspec, xspec) in zip(phases, wanted):
-        i = lo + int(np.argmax(force[lo:hi]))
-        if force[i] > best_f:
-            best_t, best_f = float(t[i]), float(force[i])
+        i = lo + int(np.argmax(grid[lo:hi]))
+        if grid[i] > best_f:
+            best_t, best_f = float(t[i]), float(grid[i])
         for tp, f in ext.get(fspec):
             if f > best_f:
                 best_t, best_f = tp, f
@@ -253,6 +254,26 @@ def _pieces(log) -> tuple[np.ndarray, np.ndarray]:
     return starts, np.append(starts[1:], len(piece))
 
 
+def _with_left_limits(log, ref, force: np.ndarray) -> np.ndarray:
+    """F_e at each row, or the left limit of the interval that ends there where that is
+    larger: the grid maximum of a phase is then its supremum where the state jumps at the
+    rows (the ideal speed-mode follower), and F_e itself everywhere else."""
+    t, piece = log.t, log.piece
+    rows = np.flatnonzero((t[1:] > t[:-1]) & (piece[1:] == piece[:-1]) & log.in_contact[1:]) + 1
+    if not ref.refined or not len(rows):
+        return force
+    out = force.astype(float)
+    fl = ref.left_limits(rows)
+    out[rows] = np.where(jumps(fl, out[rows]), np.maximum(out[rows], fl), out[rows])
+    return out
+
+
+def jumps(fl, f) -> np.ndarray:
+    """Does F jump at a row: its left limit fl [N] and the row's F = f [N] differ by more
+    than rounding (1e-12 relative; the batched kernel's rule, ``accum.jumps``)?"""
+    return np.abs(fl - f) > 1e-12 * np.maximum(np.abs(fl), np.abs(f))
+
+
 def _settle_extrema(log, ext: _Extrema, t_fc: float, fscale: float) -> list[tuple]:
     """Register the force maxima and minima of every contact piece from first contact on
     (refined samples of the settling search); returns their specs."""
@@ -292,7 +313,7 @@ def _settled_at(log, ref, ext: _Extrema, settle: list[tuple], t_fc: float, fd: f
                  & (t[rows] > t[rows - 1]) & (np.abs(force[rows] - fd) <= band)]
     if len(inner) and ext.ref.refined:
         fl = ext.ref.left_limits(inner)
-        for r in np.flatnonzero(np.abs(fl - fd) > band):
+        for r in np.flatnonzero((np.abs(fl - fd) > band) & jumps(fl, force[inner])):
             k = int(inner[r])
             extra.append((k, float(t[k]), len(extra), float(fl[r]), int(piece[k])))
     extra.sort(key=lambda e: e[:3])

@@ -184,6 +184,13 @@ def interval(S, M, c, k, ke, be, t0, x0, v0, t1, x1, v1, u, u_right, nodes, hn):
 
 
 @njit(cache=True, inline="always")
+def jumps(fe, f):
+    """Does F jump at a row: its left limit fe [N] and the row's F = f [N] differ by more
+    than rounding (1e-12 relative; ``analysis.metrics.jumps``)? False when fe is NaN."""
+    return abs(fe - f) > 1e-12 * max(abs(fe), abs(f))
+
+
+@njit(cache=True, inline="always")
 def band_left(fe, f, fd):
     """Is F's left limit fe [N] at a row out of the settling band while the row's F = f [N]
     is in it? Only where ẋ jumps at the row (the ideal follower of speed mode): F jumps into
@@ -223,6 +230,9 @@ def row(S, stack, t, x, f, M, c, k, ke, be, tr, xr, vr, u):
     """A row at t [s] with x [m] and F_e = f [N], after the :func:`interval` that ends
     at it (which started at (tr, xr, vr) with u held in region M, c, k, ke, be)."""
     seg = S[SEG]
+    fe = S[EXT_V1]                                   # F at the end of that interval, if F jumps at the row
+    if not jumps(fe, f):
+        fe = math.nan
     if S[NROWS] > 0.0:
         S[RES_T] = max(S[RES_T], t - S[T_PREV])
         if S[SEG_PREV] == seg:
@@ -237,8 +247,8 @@ def row(S, stack, t, x, f, M, c, k, ke, be, tr, xr, vr, u):
             if abs(S[EXT_F] - fd) > band and abs(S[EXT_V0] - fd) <= band and abs(S[EXT_V1] - fd) <= band:
                 S[FALLBACK] = max(S[FALLBACK], 2.0)                    # an excursion out of the band between two rows
             _settle(S, S[EXT_T], S[EXT_F], seg, M, c, k, ke, be, tr, xr, vr, u)
-        if S[INCON] == 1.0 and band_left(S[EXT_V1], f, S[FD]):
-            _settle(S, t, S[EXT_V1], seg, M, c, k, ke, be, tr, xr, vr, u)    # out just before t: settled at t
+        if S[INCON] == 1.0 and band_left(fe, f, S[FD]):
+            _settle(S, t, fe, seg, M, c, k, ke, be, tr, xr, vr, u)    # out just before t: settled at t
         _settle(S, t, f, seg, M, c, k, ke, be, tr, xr, vr, u)
     S[EXT_V1] = math.nan                             # read once: by the row after its interval
     S[EXT_KIND] = 0.0
@@ -257,6 +267,8 @@ def row(S, stack, t, x, f, M, c, k, ke, be, tr, xr, vr, u):
         S[PH_F0], S[PH_T0] = f, t
     elif n == 1.0 and S[PH_T0] > S[TFC] and S[PH_F0] > f:
         S[POST] = max(S[POST], S[PH_F0])             # a later re-contact's jump that falls
+    if fe > S[PH_GMAX]:                              # the left limit at this row (a jump), then the row
+        S[PH_GMAX], S[PH_GMAX_T] = fe, t
     if f > S[PH_GMAX]:
         S[PH_GMAX], S[PH_GMAX_T] = f, t
     thr = _PROM * S[FSCALE]

@@ -21,11 +21,12 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["unsupported", "row", "noise_table", "measure", "new_state", "SN_SIZE"]
+__all__ = ["unsupported", "row", "noise_table", "draws_needed", "measure", "new_state", "SN_SIZE"]
 
 #: Slots of a sensor row: ideal (1/0), then per channel (position, velocity, force) its
-#: period [s], offset, drift [/s], σ, the low-pass α, low-pass (1/0) and the sample period [s].
-SN_SIZE = 1 + 3 * 7
+#: period [s], offset, drift [/s], σ, the low-pass α, low-pass (1/0), the sample period [s]
+#: and whether the channel is ideal (1/0: it returns the true value, ``Channel.read``).
+SN_SIZE = 1 + 3 * 8
 _CHANNELS = ("position", "velocity", "force")
 
 
@@ -55,9 +56,11 @@ def row(sensor, period: float) -> np.ndarray:
     for c, name in enumerate(_CHANNELS):
         per, cut = getattr(sensor, f"{name}_period"), getattr(sensor, f"{name}_cutoff")
         ts = per if per > period else period                  # Chain.read: the slower of the two
-        r[1 + 7 * c:8 + 7 * c] = (per, getattr(sensor, f"{name}_bias"), getattr(sensor, f"{name}_drift"),
+        ideal = all(getattr(sensor, f"{name}_{what}") == 0 for what in
+                    ("period", "noise", "bias", "quantization", "delay", "drift", "cutoff", "dropout"))
+        r[1 + 8 * c:9 + 8 * c] = (per, getattr(sensor, f"{name}_bias"), getattr(sensor, f"{name}_drift"),
                                   getattr(sensor, f"{name}_noise"), filter_alpha(cut, ts) if cut > 0 else 1.0,
-                                  1.0 if cut > 0 else 0.0, ts)
+                                  1.0 if cut > 0 else 0.0, ts, 1.0 if ideal else 0.0)
     return r
 
 
@@ -89,6 +92,13 @@ def noise_table(scenarios, n_periods) -> tuple[np.ndarray, np.ndarray]:
     return Z, index
 
 
+def draws_needed(Q, n_periods) -> np.ndarray:
+    """Draws of the noise table each run may read: 3 a period at most (0 without noise),
+    for sensor rows Q (shape (runs, :data:`SN_SIZE`)) and their periods."""
+    noisy = (Q[:, 0] == 0.0) & ((Q[:, 1 + 3::8][:, :3] > 0).any(axis=1))
+    return np.where(noisy, 3 * np.asarray(n_periods, dtype=np.int64) + 3, 0)
+
+
 @njit(cache=True)
 def new_state():
     """Per channel: the next sample time [s], the filter state, and whether it is set."""
@@ -101,7 +111,9 @@ def new_state():
 def _read(q, c, t, value, Z, zi, st):
     """``Channel.read`` of channel c (0 position, 1 velocity, 2 force) at time t [s] of the
     true ``value``: (the measurement, the next index into the draws Z)."""
-    o = 1 + 7 * c
+    o = 1 + 8 * c
+    if q[o + 7] == 1.0:                              # an ideal channel: the true value
+        return value, zi
     period, bias, drift, sigma, alpha, lowpass, ts = q[o], q[o + 1], q[o + 2], q[o + 3], q[o + 4], q[o + 5], q[o + 6]
     scale = abs(t)                                   # Hold: max(1, |t|), no new sample before next_t
     if t < st[c, 0] - 1e-12 * (scale if scale > 1.0 else 1.0):

@@ -30,9 +30,9 @@ too); the others store it and call :mod:`~semidamp.batch.accum`.
 The ideal follower (lag 0 without an acceleration limit, the ``ur10-*`` scenarios' robot)
 follows v_r exactly: its velocity jumps at every sample, so an interval ends at the
 left limit (x, ẋ before the jump) and the row after it is the state after it, as the
-scalar loop logs them; a peak of F next to a jump is that one-sided limit (accum's
-interval offers each interval's end as a candidate), and a run whose last excursion out
-of the settling band is such a limit alone is flagged (``accum.band_left``).
+scalar loop logs them; the left limit of F counts for the peak (accum's grid maximum and
+its refinement take it) and for the settling (``accum.band_left``: out of the band just
+before a jump into it), as ``contact_metrics`` counts it.
 
 A sensor model (:mod:`~semidamp.batch.sensing`: sample-and-hold, offset, noise and
 low-pass per channel, the ``ur10-*-real`` scenarios') gives the law, the speed mode and
@@ -361,8 +361,17 @@ def run_speed_batch(P, OUT, STATUS, Z=None, index=None):
     (``accum.N_OUT`` figures) and STATUS (``sampled.ST_SIZE`` values); a run with a sensor
     model reads its noise from row ``index[i]`` of Z (:func:`~semidamp.batch.sensing.noise_table`;
     None: no noise)."""
+    from .sensing import draws_needed
+    need = draws_needed(P[:, _SN:], np.ceil(P[:, 10] / P[:, 9] - 1e-9))
     if Z is None:
+        if need.any():
+            raise ValueError("run_speed_batch: rows with sensor noise need Z and index (sensing.noise_table)")
         Z, index = np.zeros((1, 1)), np.zeros(len(P), dtype=np.int64)
+    index = np.asarray(index, dtype=np.int64)
+    if len(index) != len(P) or (len(P) and not (0 <= index.min() and index.max() < len(Z))):
+        raise ValueError(f"run_speed_batch: index must give a row of Z (0..{len(Z) - 1}) for each of {len(P)} rows")
+    if (need > Z.shape[1]).any():
+        raise ValueError(f"run_speed_batch: Z has {Z.shape[1]} draws a row, a run needs up to {int(need.max())}")
     _batch(P, OUT, STATUS, Z, index)
 
 

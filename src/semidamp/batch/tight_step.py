@@ -168,7 +168,7 @@ def plain(st, ctx, nd, h, M, c, kk, ke, be, has, rt, rx, rv, uh, fc, t, x, v, fc
     dt = t - rt
     if not has or nrows == 0.0 or abs(dt - h) > 1e-9 * h or abs(f) > fscale or (incon and ph_row < 2.0):
         return SPECIAL, st
-    if incon and st_on and A.band_left(ke * x + be * v, f, fd):
+    if incon and st_on and A.jumps(ke * x + be * v, f) and A.band_left(ke * x + be * v, f, fd):
         return SPECIAL, st                         # F jumps into the settling band here: accum's row
     special = False
     # the interval [rt, t]: ∫|F_c ẋ| dt (nodes v0..v4), ∫(F − F_d)² dt, extrema
@@ -266,6 +266,8 @@ def plain(st, ctx, nd, h, M, c, kk, ke, be, has, rt, rx, rv, uh, fc, t, x, v, fc
         if xp2 < xp1 > x:
             xmax = max(xmax, xim_l, xim)
         xp2, xp1 = xp1, x
+        if fe > ph_gmax and A.jumps(fe, f):        # accum's row: the left limit, then the row
+            ph_gmax, ph_gmax_t = fe, t
         if f > ph_gmax:
             ph_gmax, ph_gmax_t = f, t
         if _ends_plateau(pl_val, pl_n, prev_d, prev_d_set, f) or (und != 0.0 and not (lo_b < f <= hi_b)):
