@@ -202,7 +202,8 @@ def contact_metrics(log, *, force_desired: float | None = None) -> dict[str, Any
     best_t, best_f = None, -math.inf
     post: list[float] = []
     xmax = -math.inf
-    grid = _with_left_limits(log, ref, force)
+    left = _left_limits(log, ref, force)
+    grid = np.fmax(force, left)               # the grid maximum counts the left limits
     for (lo, hi), (fspec, xspec) in zip(phases, wanted):
         i = lo + int(np.argmax(grid[lo:hi]))
         if grid[i] > best_f:
@@ -222,7 +223,7 @@ def contact_metrics(log, *, force_desired: float | None = None) -> dict[str, Any
     out["max_penetration_m"] = _num(xmax)
     out["overshoot_pct"] = _num((best_f - fd) / fd * 100.0)
 
-    out["settled_at_s"] = _settled_at(log, ref, ext, settle, t_fc, fd)
+    out["settled_at_s"] = _settled_at(log, ref, ext, settle, t_fc, fd, left)
     if out["settled_at_s"] is not None:
         out["settling_time_s"] = out["settled_at_s"] - t_fc
 
@@ -254,17 +255,18 @@ def _pieces(log) -> tuple[np.ndarray, np.ndarray]:
     return starts, np.append(starts[1:], len(piece))
 
 
-def _with_left_limits(log, ref, force: np.ndarray) -> np.ndarray:
-    """F_e at each row, or the left limit of the interval that ends there where that is
-    larger: the grid maximum of a phase is then its supremum where the state jumps at the
-    rows (the ideal speed-mode follower), and F_e itself everywhere else."""
+def _left_limits(log, ref, force: np.ndarray) -> np.ndarray:
+    """Per row, F_e's left limit where F_e jumps there (the end of the contact interval
+    before it: the ideal speed-mode follower's velocity jumps at every sample), NaN at
+    every other row. With it the grid maximum of a phase is its supremum, and the instant
+    just before a jump into the settling band counts as out of it."""
     t, piece = log.t, log.piece
+    out = np.full(len(t), np.nan)
     rows = np.flatnonzero((t[1:] > t[:-1]) & (piece[1:] == piece[:-1]) & log.in_contact[1:]) + 1
-    if not ref.refined or not len(rows):
-        return force
-    out = force.astype(float)
-    fl = ref.left_limits(rows)
-    out[rows] = np.where(jumps(fl, out[rows]), np.maximum(out[rows], fl), out[rows])
+    if ref.refined and len(rows):
+        fl = ref.left_limits(rows)
+        hit = jumps(fl, force[rows])
+        out[rows[hit]] = fl[hit]
     return out
 
 
@@ -290,9 +292,11 @@ def _settle_extrema(log, ext: _Extrema, t_fc: float, fscale: float) -> list[tupl
     return specs
 
 
-def _settled_at(log, ref, ext: _Extrema, settle: list[tuple], t_fc: float, fd: float) -> float | None:
+def _settled_at(log, ref, ext: _Extrema, settle: list[tuple], t_fc: float, fd: float,
+                left: np.ndarray) -> float | None:
     """Last instant with |F_e − F_d| > band, located between the last violating sample
-    (grid rows and, when refined, the force extrema of each contact piece) and the next."""
+    (grid rows, the left limits ``left`` of :func:`_left_limits` and, when refined, the
+    force extrema of each contact piece) and the next."""
     t, force, piece = log.t, log.force, log.piece
     band = SETTLING_BAND * fd
     starts, stops = _pieces(log)
@@ -309,13 +313,8 @@ def _settled_at(log, ref, ext: _Extrema, settle: list[tuple], t_fc: float, fd: f
             extra.append((pos, te, len(extra), fe, int(piece[lo])))
     # left limits out of the band at a row inside it: F jumped into the band there (the ideal
     # speed-mode follower's velocity jumps at every sample), an instant out of it just before
-    inner = rows[(rows > first) & (piece[rows] == piece[rows - 1]) & log.in_contact[rows]
-                 & (t[rows] > t[rows - 1]) & (np.abs(force[rows] - fd) <= band)]
-    if len(inner) and ext.ref.refined:
-        fl = ext.ref.left_limits(inner)
-        for r in np.flatnonzero((np.abs(fl - fd) > band) & jumps(fl, force[inner])):
-            k = int(inner[r])
-            extra.append((k, float(t[k]), len(extra), float(fl[r]), int(piece[k])))
+    for k in rows[(np.abs(left[rows] - fd) > band) & (np.abs(force[rows] - fd) <= band)].tolist():
+        extra.append((k, float(t[k]), len(extra), float(left[k]), int(piece[k])))
     extra.sort(key=lambda e: e[:3])
     ext_bad = [e for e in extra if e[1] >= t_fc and abs(e[3] - fd) > band]
     g = int(bad[-1]) if len(bad) else None

@@ -180,7 +180,7 @@ def interval(S, M, c, k, ke, be, t0, x0, v0, t1, x1, v1, u, u_right, nodes, hn):
     if v0 > 0.0 > v1:                                # an interior maximum of x
         ts = root_of(0, M, c, k, ke, be, x0, v0, u, 0.0, 0.0, dt)
         S[XIM] = held_eval(M, c, k, x0, v0, u, ts)[0]
-    S[EXT_V0], S[EXT_V1] = ke * x0 + be * v0, ke * x1 + be * v1
+    S[EXT_V0], S[EXT_V1] = ke * x0 + be * v0, fe
 
 
 @njit(cache=True, inline="always")

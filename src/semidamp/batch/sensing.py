@@ -50,14 +50,15 @@ def row(sensor, period: float) -> np.ndarray:
     """The kernel's sensor row (:data:`SN_SIZE` values) of a ``sensor`` section read at the
     control ``period`` [s] (the low-pass α of :func:`~semidamp.signals.filters.filter_alpha`
     at each channel's sample period, which also checks its Nyquist limit)."""
+    from ..sensors import make_sensors
     from ..signals.filters import filter_alpha
+    suite = make_sensors(sensor)
     r = np.zeros(SN_SIZE)
-    r[0] = 1.0 if sensor.ideal else 0.0
+    r[0] = 1.0 if suite.ideal else 0.0
     for c, name in enumerate(_CHANNELS):
         per, cut = getattr(sensor, f"{name}_period"), getattr(sensor, f"{name}_cutoff")
         ts = per if per > period else period                  # Chain.read: the slower of the two
-        ideal = all(getattr(sensor, f"{name}_{what}") == 0 for what in
-                    ("period", "noise", "bias", "quantization", "delay", "drift", "cutoff", "dropout"))
+        ideal = getattr(suite, name).ideal
         r[1 + 8 * c:9 + 8 * c] = (per, getattr(sensor, f"{name}_bias"), getattr(sensor, f"{name}_drift"),
                                   getattr(sensor, f"{name}_noise"), filter_alpha(cut, ts) if cut > 0 else 1.0,
                                   1.0 if cut > 0 else 0.0, ts, 1.0 if ideal else 0.0)
@@ -85,7 +86,7 @@ def noise_table(scenarios, n_periods) -> tuple[np.ndarray, np.ndarray]:
     for i, (s, n) in enumerate(zip(scenarios, n_periods)):
         seed = s.sensor.seed
         index[i] = seeds.setdefault(seed, len(seeds))
-        need[seed] = max(need.get(seed, 0), 3 * int(n) + 3)
+        need[seed] = max(need.get(seed, 0), _draws(int(n)))
     Z = np.zeros((max(len(seeds), 1), max(need.values(), default=1)))
     for seed, j in seeds.items():
         Z[j, :need[seed]] = np.random.default_rng(seed).standard_normal(need[seed])
@@ -96,7 +97,13 @@ def draws_needed(Q, n_periods) -> np.ndarray:
     """Draws of the noise table each run may read: 3 a period at most (0 without noise),
     for sensor rows Q (shape (runs, :data:`SN_SIZE`)) and their periods."""
     noisy = (Q[:, 0] == 0.0) & ((Q[:, 1 + 3::8][:, :3] > 0).any(axis=1))
-    return np.where(noisy, 3 * np.asarray(n_periods, dtype=np.int64) + 3, 0)
+    return np.where(noisy, _draws(np.asarray(n_periods, dtype=np.int64)), 0)
+
+
+def _draws(n):
+    """Draws a run of n periods may read: one per channel and period, and a period's worth
+    more (the read at t_end's period)."""
+    return 3 * n + 3
 
 
 @njit(cache=True)

@@ -200,7 +200,7 @@ def _run(p, out, status, Z):
         node_table(LAG, lag, T, nd_lag)
     s0 = -1.0 if (x == 0.0 and 1.0 * v < 0.0) else (1.0 if x >= 0.0 else -1.0)
     if s0 > 0.0:
-        S[A.TFC], S[A.VFC] = 0.0, v
+        S[A.TFC] = 0.0                           # (VFC: the first row's ẋ, below)
     A.begin_segment(S, stack, s0 > 0.0, 0.0)
     ke, be = (ke_e, be_e) if s0 > 0.0 else (0.0, 0.0)
     v_cmd = v                                    # SpeedMode.reset(initial velocity)
@@ -261,8 +261,8 @@ def _run(p, out, status, Z):
         v_end = v                                # ẋ at the end of the last period's interval
         if follows:                              # the ideal follower: ẋ jumps to v_r (sim.velocity.speed_plant)
             v = vr
-            if kp == 0 and s0 > 0.0:
-                S[A.VFC] = v                     # a run that starts in contact: its first row's ẋ
+        if kp == 0 and s0 > 0.0:
+            S[A.VFC] = v                         # a run that starts in contact: its first row's ẋ
         npc, ka, wa, da, kb, wb, db = pieces(v, vr, lag, acc, t_next - t)
         tc = t
         for ip in range(npc):

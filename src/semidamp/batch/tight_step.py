@@ -168,7 +168,8 @@ def plain(st, ctx, nd, h, M, c, kk, ke, be, has, rt, rx, rv, uh, fc, t, x, v, fc
     dt = t - rt
     if not has or nrows == 0.0 or abs(dt - h) > 1e-9 * h or abs(f) > fscale or (incon and ph_row < 2.0):
         return SPECIAL, st
-    if incon and st_on and A.jumps(ke * x + be * v, f) and A.band_left(ke * x + be * v, f, fd):
+    fe = ke * x + be * v                           # F at the end of the interval (a left limit if it jumps)
+    if incon and st_on and A.jumps(fe, f) and A.band_left(fe, f, fd):
         return SPECIAL, st                         # F jumps into the settling band here: accum's row
     special = False
     # the interval [rt, t]: ∫|F_c ẋ| dt (nodes v0..v4), ∫(F − F_d)² dt, extrema
@@ -241,8 +242,7 @@ def plain(st, ctx, nd, h, M, c, kk, ke, be, has, rt, rx, rv, uh, fc, t, x, v, fc
         im_l, im_l_t, im_r, im_r_t = im_r, im_r_t, -math.inf, math.nan
         if ext and df0 > 0.0:
             im_r, im_r_t = fs, ext_t
-        fe = ke * x + be * v                       # F at the end (accum's interval: a left limit)
-        if fe > im_r:
+        if fe > im_r:                              # accum's interval: the end value
             im_r, im_r_t = fe, t
         xim_l, xim = xim, -math.inf
         if rv > 0.0 > v:
