@@ -1,10 +1,13 @@
 """Benchmark: the batched kernel against simulate + contact_metrics, in the same run.
 
-- **Throughput**: periods per second on one core of :func:`semidamp.batch.sampled.run_batch`
-  (the sampled force loop with event location and every metric on the fly) on the
-  seeded scenarios of ``tests/test_batch.py``, against the scalar path
-  (:func:`semidamp.simulate` + :func:`semidamp.contact_metrics`) on the same scenarios;
-  the ratio of the two, and the largest relative difference of any figure. A third row
+- **Throughput**: periods per second on one core of :func:`semidamp.batch.lanes.run_lanes`
+  (the sampled force loop with event location and every metric on the fly, the approaches
+  of ``LANES`` runs side by side) on the seeded scenarios of ``tests/test_batch.py``,
+  against the scalar path (:func:`semidamp.simulate` + :func:`semidamp.contact_metrics`)
+  on the same scenarios; the ratio of the two, and the largest relative difference of
+  any figure. A second row times the per-run loop
+  (:func:`semidamp.batch.sampled.run_serial`) on the same rows, interleaved with the
+  first, with the number of runs whose figures differ from it in any bit. A third row
   times :func:`semidamp.batch.run` end to end (parameter rows built in Python, flagged
   runs re-run on the scalar path), what :func:`semidamp.sweep` pays.
 - **Scaling**: wall time of the kernel against N (:data:`KILOHERTZ` variants, 1 s at 1 kHz, in
@@ -35,17 +38,18 @@ _MEMORY = """
 import json, resource, time
 import numpy as np
 from benchmarks.bench_sweep import kilohertz_params
-from semidamp.batch.sampled import ST_SIZE, run_batch
+from semidamp.batch.sampled import ST_SIZE
+from semidamp.batch.lanes import run_lanes
 from semidamp.batch.accum import N_OUT
 n, chunk = {n}, {chunk}
-run_batch(kilohertz_params(2), np.empty((2, N_OUT)), np.empty((2, ST_SIZE)))   # load the compiled kernel
+run_lanes(kilohertz_params(2), np.empty((2, N_OUT)), np.empty((2, ST_SIZE)))   # load the compiled kernel
 base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 t0 = time.perf_counter()
 peaks = np.empty(n)
 for a in range(0, n, chunk):
     P = kilohertz_params(min(chunk, n - a), seed=a)
     OUT, ST = np.empty((len(P), N_OUT)), np.empty((len(P), ST_SIZE))
-    run_batch(P, OUT, ST)
+    run_lanes(P, OUT, ST)
     peaks[a:a + len(P)] = OUT[:, 2]
 seconds = time.perf_counter() - t0
 print(json.dumps({{"base": base * 1024, "peak": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
@@ -99,14 +103,22 @@ def throughput_rows():
     from semidamp import batch
     from semidamp.analysis.metrics import METRIC_KEYS, RESOLUTION_KEYS
     from semidamp.batch.accum import N_OUT
-    from semidamp.batch.sampled import ST_SIZE, run_batch
+    from semidamp.batch.lanes import LANES, run_lanes
+    from semidamp.batch.sampled import ST_SIZE, run_serial
     sys.path.insert(0, "tests")
     from test_batch import random_scenarios
     scns = random_scenarios(N_EQUIV)
     P = np.stack([batch.parameters(s) for s in scns])
     OUT, ST = np.empty((len(P), N_OUT)), np.empty((len(P), ST_SIZE))
-    run_batch(P[:2], OUT[:2], ST[:2])                                  # compile (or load the cache)
-    t_kernel, _ = best_of(lambda: run_batch(P, OUT, ST), 5)
+    OUT1, ST1 = np.empty_like(OUT), np.empty_like(ST)
+    run_lanes(P[:2], OUT[:2], ST[:2])                                  # compile (or load the cache)
+    run_serial(P[:2], OUT1[:2], ST1[:2])
+    t_kernel, t_serial = math.inf, math.inf
+    for _ in range(5):                                                 # interleaved: the same moments
+        t_kernel = min(t_kernel, best_of(lambda: run_lanes(P, OUT, ST), 1)[0])
+        t_serial = min(t_serial, best_of(lambda: run_serial(P, OUT1, ST1), 1)[0])
+    differ = int((~((OUT.view(np.int64) == OUT1.view(np.int64)).all(axis=1)
+                    & (ST.view(np.int64) == ST1.view(np.int64)).all(axis=1))).sum())
     t_run, _ = best_of(lambda: batch.run(scns), 3)
     t0 = time.perf_counter()
     refs = [sd.contact_metrics(sd.simulate(s)) for s in scns]
@@ -114,9 +126,12 @@ def throughput_rows():
     worst = _worst(OUT, refs, METRIC_KEYS + RESOLUTION_KEYS[1:])          # the order of accum.finish
     flagged = int((ST[:, 4] > 0).sum())
     n = _periods(scns)
-    k_rate, r_rate, s_rate = n / t_kernel, n / t_run, n / t_scalar
-    return [("kernel `run_batch` (1 core)", f"{N_EQUIV} scenarios, {n:.3g} periods", sig(t_kernel, 3) + " s",
-             f"{k_rate:.3g}", "≥ 2e8", f"{k_rate / s_rate:.0f}× (goal ≥ 1000×)", f"{worst:.1e}"),
+    k_rate, r_rate, s_rate, p_rate = n / t_kernel, n / t_run, n / t_scalar, n / t_serial
+    return [(f"kernel `run_lanes` ({LANES} lanes, 1 core)", f"{N_EQUIV} scenarios, {n:.3g} periods",
+             sig(t_kernel, 3) + " s", f"{k_rate:.3g}", "≥ 2e8", f"{k_rate / s_rate:.0f}× (goal ≥ 1000×)",
+             f"{worst:.1e}"),
+            ("per-run loop `run_serial`", f"same, {differ} run(s) differ from `run_lanes` in any bit",
+             sig(t_serial, 3) + " s", f"{p_rate:.3g}", "", f"{p_rate / s_rate:.0f}×", ""),
             ("`batch.run` end to end", f"same, {flagged} flagged → scalar", sig(t_run, 3) + " s", f"{r_rate:.3g}",
              "", f"{r_rate / s_rate:.0f}×", ""),
             ("simulate + contact_metrics", "same", sig(t_scalar, 3) + " s", f"{s_rate:.3g}", "", "1×", "")]
@@ -153,11 +168,12 @@ def _warm(_):
 
 def _chunk(args):
     from semidamp.batch.accum import N_OUT
-    from semidamp.batch.sampled import ST_SIZE, run_batch
+    from semidamp.batch.lanes import run_lanes
+    from semidamp.batch.sampled import ST_SIZE
     n, seed = args
     P = kilohertz_params(n, seed)
     OUT, ST = np.empty((n, N_OUT)), np.empty((n, ST_SIZE))
-    run_batch(P, OUT, ST)
+    run_lanes(P, OUT, ST)
     return float(OUT[:, 2].sum())
 
 

@@ -108,3 +108,25 @@ def test_unsupported_shapes_run_on_the_scalar_path(base, overrides, why):
     assert why in batch.unsupported(scn)
     (m, ok, msg, path), = batch.run([scn])
     assert path == "scalar" and m == sd.contact_metrics(sd.simulate(scn))
+
+
+def test_the_lanes_give_the_per_run_loops_figures_to_the_bit():
+    """``batch.lanes.run_lanes`` (the kernel ``batch.run`` uses: the approaches of many runs
+    side by side, one vectorised pass per period) does the per-run loop's operations in
+    its order: the same figures and status, bit for bit, on every scenario of the set
+    (and so the scalar path's, by the test above), with lanes refilled as runs end, runs
+    that start in contact, a p(t) of 5 terms (run alone), and a batch smaller than the lanes."""
+    from semidamp.batch.accum import N_OUT
+    from semidamp.batch.lanes import LANES, run_lanes
+    from semidamp.batch.sampled import ST_SIZE, run_serial
+    quartic = {"controller.period": 2e-4, "sim.duration": 1.05, "trajectory.kind": "polynomial",
+               "trajectory.coefficients": [-0.01, 0.05, 0.0, 0.0, 0.02]}
+    scns = random_scenarios(N) + [sd.load_scenario("paper-fig4", quartic)]
+    P = np.stack([batch.parameters(s) for s in scns])
+    assert len(P) > 2 * LANES and P[-1, 17] == 5 and (P[:, 11] >= 0).any()
+    for rows in (P, P[-3:]):
+        OUT, ST = np.empty((len(rows), N_OUT)), np.empty((len(rows), ST_SIZE))
+        REF, RST = np.empty_like(OUT), np.empty_like(ST)
+        run_lanes(rows, OUT, ST)
+        run_serial(rows, REF, RST)
+        assert (OUT.view(np.int64) == REF.view(np.int64)).all() and (ST == RST).all()

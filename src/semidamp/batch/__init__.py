@@ -4,7 +4,8 @@
 (:func:`semidamp.simulate` + :func:`semidamp.contact_metrics`) gives: the metrics dict,
 success and message. Scenarios the compiled loop reproduces exactly are run there
 (:mod:`semidamp.batch.sampled`: the sampled force loop with ideal sensors, no learner
-and the bilateral surface, any λ; :mod:`semidamp.batch.speed`: the speed-mode loop);
+and the bilateral surface, any λ, the approaches of many runs side by side in
+:mod:`semidamp.batch.lanes`; :mod:`semidamp.batch.speed`: the speed-mode loop);
 every other one, and every run the kernel flags as undecidable (see
 :mod:`semidamp.batch.accum`), runs on the scalar path.
 :func:`unsupported` says why a scenario is not for the kernel.
@@ -149,10 +150,11 @@ def run(scenarios, *, fallback: bool = True) -> list[tuple[dict, bool, str, str]
             out[j] = r
     if idx:
         from .accum import N_OUT
-        from .sampled import ST_SIZE, run_batch
+        from .lanes import run_lanes
+        from .sampled import ST_SIZE
         P = np.stack([parameters(scenarios[j]) for j in idx])
         OUT, ST = np.empty((len(idx), N_OUT)), np.empty((len(idx), ST_SIZE))
-        run_batch(P, OUT, ST)
+        run_lanes(P, OUT, ST)
         for row, j in enumerate(idx):
             if fallback and ST[row, 4]:
                 continue
