@@ -115,3 +115,22 @@ def test_stability_cli(capsys):
     assert code == 2 and "no such built-in scenario" in capsys.readouterr().err
     code = main(["simulate", "paper-fig4", "--json", "--set", "controller.period=1e-3", "--set", "sim.duration=1.01"])
     assert "predicted unstable" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name, overrides", [
+    ("paper-fig4", {}), ("paper-fig5", {}), ("paper-fig8", {"controller.period": 1e-3}),
+    ("ur10-plate-semiactive", {}), ("ur10-balloon-bf500-real", {}),
+    ("ur10-plate-semiactive", {"environment.stiffness": 3e5, "environment.damping": 0.0}),
+])
+def test_the_verdict_is_the_summary_of_stability(name, overrides):
+    """``stability_verdict`` (what sweeps and tuning read) gives ``stability``'s verdict,
+    largest spectral radius and worst mode's margin, and each mode's eigenvalues are those
+    of its own matrix (the modes' matrices go to LAPACK in one stacked call)."""
+    from semidamp.analysis.stability import stability_verdict
+    scn = sd.load_scenario(name, overrides)
+    st = sd.stability(scn)
+    assert stability_verdict(scn) == (st["stable"], st["spectral_radius"], min(m["margin"] for m in st["modes"]))
+    for m in st["modes"]:
+        _, Phi = mode_matrices(scn, m["mode"] == "contact", m["b_v"] or 0.0)
+        own = np.linalg.eigvals(Phi)
+        assert [[float(z.real), float(z.imag)] for z in own.astype(complex)] == m["eigenvalues"]

@@ -35,7 +35,7 @@ from ..control.base import Law, PiecewiseAffine
 from ..control.speed import SpeedMode
 from ..plant import make_plant
 
-__all__ = ["stability", "mode_matrices", "mode_laws", "paper_conditions", "stable_intervals", "stable_ke_range",
+__all__ = ["stability", "stability_verdict", "mode_matrices", "mode_laws", "paper_conditions", "stable_intervals", "stable_ke_range",
            "largest_stable_period", "spectral_map", "BV_POINTS", "KE_SCAN"]
 
 #: Number of frozen b_v values per contact mode.
@@ -131,8 +131,8 @@ def _matrix(scn, contact: bool, bv: float, loop: _Loop) -> tuple[str, np.ndarray
     return "discrete", sampled_matrix(plant, law, ke, be, T)
 
 
-def _assess(kind: str, Phi: np.ndarray) -> dict[str, Any]:
-    eig = np.linalg.eigvals(Phi)
+def _assess(kind: str, eig: np.ndarray) -> dict[str, Any]:
+    """One mode's entry of :func:`stability` from its eigenvalues."""
     if kind == "continuous":
         worst = float(np.max(eig.real))
         return {"eigenvalues": [[float(z.real), float(z.imag)] for z in eig],
@@ -182,19 +182,54 @@ def stability(scenario, controller=None) -> dict[str, Any]:
         ``kind``, ``modes`` (per-mode detail: free motion, and contact at each frozen
         b_v) and ``paper_conditions`` (reported, not part of ``stable``).
     """
-    loop = _Loop(scenario, controller)            # the laws, plant and speed mode, once for every mode
-    lo, hi = loop.bv_range
-    bvs = np.linspace(lo, hi, BV_POINTS) if hi > lo else np.array([lo])
-    modes = []
-    kind, Phi = _matrix(scenario, False, 0.0, loop)
-    modes.append({"mode": "free", "b_v": None, **_assess(kind, Phi)})
-    for bv in bvs:
-        kind, Phi = _matrix(scenario, True, float(bv), loop)
-        modes.append({"mode": "contact", "b_v": float(bv), **_assess(kind, Phi)})
+    kind, bvs, eigs = _modes(scenario, controller)
+    modes = [{"mode": "free", "b_v": None, **_assess(kind, eigs[0])}]
+    modes += [{"mode": "contact", "b_v": float(bv), **_assess(kind, eig)} for bv, eig in zip(bvs, eigs[1:])]
     stable = all(m["stable"] for m in modes)
     rho = max(m["spectral_radius"] for m in modes) if kind == "discrete" else None
     return {"scenario": scenario.name, "kind": kind, "stable": bool(stable), "spectral_radius": rho,
             "modes": modes, "paper_conditions": paper_conditions(scenario)}
+
+
+def stability_verdict(scenario, controller=None) -> tuple[bool, float | None, float]:
+    """The summary of :func:`stability` without its per-mode detail, for sweeps and tuning.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    controller : Controller, optional
+        As in :func:`stability`.
+
+    Returns
+    -------
+    stable : bool
+        Every mode stable, as ``stability(scenario)["stable"]``.
+    spectral_radius : float or None
+        The largest over the modes (sampled loops; None for continuous control).
+    margin : float
+        The worst mode's margin: 1 − ρ (sampled), −max Re(λ) [1/s] (continuous).
+    """
+    kind, _, eigs = _modes(scenario, controller)
+    stacked = isinstance(eigs, np.ndarray)          # one row of eigenvalues per mode
+    if kind == "continuous":
+        worst = eigs.real.max(axis=1) if stacked else np.array([np.max(e.real) for e in eigs])
+        return bool((worst < 0).all()), None, float((-worst).min())
+    rhos = np.abs(eigs).max(axis=1) if stacked else np.array([np.max(np.abs(e)) for e in eigs])
+    return bool((rhos < 1.0).all()), float(rhos.max()), float((1.0 - rhos).min())
+
+
+def _modes(scenario, controller) -> tuple[str, np.ndarray, Any]:
+    """(kind, the frozen b_v values of the contact modes, the eigenvalues of every mode:
+    free motion first, then contact at each b_v; one row each of an array when the modes'
+    matrices have one size, else a list)."""
+    loop = _Loop(scenario, controller)            # the laws, plant and speed mode, once for every mode
+    lo, hi = loop.bv_range
+    bvs = np.linspace(lo, hi, BV_POINTS) if hi > lo else np.array([lo])
+    kind, Phi = _matrix(scenario, False, 0.0, loop)
+    mats = [Phi] + [_matrix(scenario, True, float(bv), loop)[1] for bv in bvs]
+    if all(m.shape == Phi.shape for m in mats):   # one LAPACK call for the stack (the same geev per matrix)
+        return kind, bvs, np.linalg.eigvals(np.stack(mats))
+    return kind, bvs, [np.linalg.eigvals(m) for m in mats]
 
 
 def _with(scenario, **overrides):
@@ -209,7 +244,7 @@ def _with(scenario, **overrides):
 
 def _margin(scenario) -> float:
     """Stability margin of the worst mode (> 0 stable): 1 − ρ, or −max Re(λ)."""
-    return min(m["margin"] for m in stability(scenario)["modes"])
+    return stability_verdict(scenario)[2]
 
 
 def stable_intervals(scenario, key: str, values, *, refine: int = 40) -> list[list[float]]:

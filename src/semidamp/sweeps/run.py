@@ -98,7 +98,7 @@ def run_points(data: dict, follows: bool, keys: Sequence[str], values: np.ndarra
     dict of str to ndarray
         Columns :data:`~semidamp.sweeps.table.COLUMNS` (without the varied keys), n rows.
     """
-    from ..analysis import stability
+    from ..analysis.stability import stability_verdict
     n = len(values)
     cols = empty_columns(n)
     scns = []
@@ -109,8 +109,8 @@ def run_points(data: dict, follows: bool, keys: Sequence[str], values: np.ndarra
             store_row(cols, i, None, False, f"{type(exc).__name__}: {exc}", None, None)
     for (i, scn), (metrics, success, message) in zip(scns, _simulate([s for _, s in scns], backend)):
         try:
-            st = stability(scn)
-            store_row(cols, i, metrics, success, message, st["stable"], st["spectral_radius"])
+            stable, rho, _ = stability_verdict(scn)
+            store_row(cols, i, metrics, success, message, stable, rho)
         except Exception as exc:  # noqa: BLE001
             store_row(cols, i, metrics, success, f"{message}; stability: {type(exc).__name__}: {exc}", None, None)
     return cols

@@ -91,14 +91,14 @@ def margins(data: dict, follows: bool, keys, values: np.ndarray) -> np.ndarray:
         continuous one; −inf when the point cannot be built or analysed); column 1:
         the spectral radius (NaN for continuous control).
     """
-    from ..analysis import stability
+    from ..analysis.stability import stability_verdict
     from .run import point_scenario
     out = np.empty((len(values), 2))
     for i, v in enumerate(values):
         try:
-            st = stability(point_scenario(data, follows, keys, v))
-            out[i, 0] = min(m["margin"] for m in st["modes"])
-            out[i, 1] = np.nan if st["spectral_radius"] is None else st["spectral_radius"]
+            _, rho, margin = stability_verdict(point_scenario(data, follows, keys, v))
+            out[i, 0] = margin
+            out[i, 1] = np.nan if rho is None else rho
         except Exception:  # noqa: BLE001 - a point that cannot be analysed is not certified
             out[i] = (-np.inf, np.nan)
     return out
