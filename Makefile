@@ -16,8 +16,9 @@ demo: $(STAMP)
 	$(BIN)/semidamp reproduce --out out/
 	$(BIN)/python -m tests.golden_check out/metrics.json
 
+# both cores: one test file per worker process (its module fixtures built once)
 test: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/python -m pytest -q
+	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n 2 --dist loadfile
 
 bench: $(STAMP)
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_simulate
@@ -35,7 +36,7 @@ bench: $(STAMP)
 
 # the batched kernels against the scalar path on all 1,000 seeded scenarios of each
 batch-check: $(STAMP)
-	BATCH_N=1000 MPLBACKEND=Agg $(BIN)/python -m pytest -q tests/test_batch.py tests/test_batch_speed.py
+	BATCH_N=1000 MPLBACKEND=Agg $(BIN)/python -m pytest -q -n 2 --dist loadfile tests/test_batch.py tests/test_batch_speed.py
 
 # the property fuzz of tests/test_fuzz.py with ten times the CI examples (~110,000)
 fuzz: $(STAMP)
