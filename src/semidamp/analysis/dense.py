@@ -1,7 +1,7 @@
 """Metrics refined on the dense solution of a simulation (see :mod:`semidamp.analysis.refine`).
 
 On a linear segment every output is a polynomial in the local time u of a grid
-interval (the Taylor series of :meth:`~semidamp.sim.result.Segment.series`): extrema
+interval (the Taylor series of :meth:`~semidamp.sim.segment.Segment.series`): extrema
 and crossings are roots found by safeguarded Halley or Newton iterations on exact
 derivatives, all intervals at once. A nonlinear (ODE) segment uses Brent's methods on
 its dense output (all DOP853 segments of a run side by side,

@@ -3,7 +3,7 @@
 A run that chatters or bounces has hundreds of segments of a few grid points each;
 refining them one segment at a time costs NumPy's per-call overhead on tiny arrays.
 :class:`IntervalTable` holds the Taylor coefficients (in the local time u in [0, 1]
-of each grid interval, see :meth:`~semidamp.sim.result.Segment.series`) of x, ẋ, F_e
+of each grid interval, see :meth:`~semidamp.sim.segment.Segment.series`) of x, ẋ, F_e
 and F_c on every interval of every short linear segment, so that extrema, band
 crossings and integrals of all of them are single array passes
 (:mod:`semidamp.analysis.dense` uses it). Segments that differ only in their grid
@@ -297,7 +297,7 @@ def brent_extrema(seg, ser, lo, hi, key, sign):
 
     Used where the state jumps at the samples (lag-0 speed mode), where the supremum is
     a one-sided limit. The objective is the series on the interval that
-    :meth:`~semidamp.sim.result.Segment.state` picks (right limits), by Horner's rule;
+    :meth:`~semidamp.sim.segment.Segment.state` picks (right limits), by Horner's rule;
     :func:`~semidamp.analysis.series.bounded_min` runs all searches at once.
 
     Parameters

@@ -21,7 +21,7 @@ import numpy as np
 from ..results import as_log
 from .estimates import B_TOL, K_TOL, estimator_metrics
 from .refine import make_refiner
-from .series import prominent_peaks
+from .peaks import prominent_peaks
 
 __all__ = ["contact_metrics", "estimator_metrics", "compare_runs", "METRIC_KEYS", "RESOLUTION_KEYS",
            "SETTLING_BAND", "K_TOL", "B_TOL"]

@@ -10,7 +10,7 @@ points of any of these segments at once (a
 as arrays), and its methods run every segment's search side by side. Each search
 takes the same iterates and stops at the same step as it would alone, and every
 output is computed by the same floating-point operations as
-:meth:`~semidamp.sim.result.Segment.sample`, so the figures are bit for bit those of
+:meth:`~semidamp.sim.segment.Segment.sample`, so the figures are bit for bit those of
 the segment-by-segment path (:mod:`semidamp.analysis.dense` keeps it for other
 segments).
 """
@@ -78,7 +78,7 @@ class OdeBatch:
 
     def values(self, t: np.ndarray, w: np.ndarray) -> dict:
         """x [m], ẋ [m/s], F_e [N] and F_c [N] at times t [s] of the segments ``ids[w]``
-        (one per point, 1-D arrays), as :meth:`~semidamp.sim.result.Segment.sample`
+        (one per point, 1-D arrays), as :meth:`~semidamp.sim.segment.Segment.sample`
         computes them."""
         y = self.table(t, w)
         x, v = y[:, 0], y[:, 1]

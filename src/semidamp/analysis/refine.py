@@ -6,7 +6,7 @@ and what is an integral over the run — and a refiner answers them:
 
 - :class:`DenseRefiner` answers on the dense solution of a simulation. On a linear
   segment every output is a polynomial in the local time of a grid interval (its
-  Taylor series, :meth:`~semidamp.sim.result.Segment.series`), so extrema and
+  Taylor series, :meth:`~semidamp.sim.segment.Segment.series`), so extrema and
   crossings are roots found by safeguarded Halley/Newton iterations on exact
   derivatives, all intervals at once; a nonlinear (ODE) segment uses Brent's methods
   on its dense output (:mod:`semidamp.analysis.dense`). Integrals use 5-point Gauss–Legendre quadrature on every grid interval,

@@ -8,7 +8,7 @@ closed form, on which extrema, the settling crossing and the integrals are refin
 the dense refiner does on its series: Gauss–Legendre nodes for ∫(F − F_d)² dt, and
 ∫|F_c ẋ| dt = |F_c|·|Δx| on each side of a turning point. Grid peaks of F count only
 where their topographic prominence is >= ``PROMINENCE`` · scale (a stack per contact
-phase, the rule of :func:`~semidamp.analysis.series.prominent_peaks`).
+phase, the rule of :func:`~semidamp.analysis.peaks.prominent_peaks`).
 
 The state of one run is a float array ``S`` (the slots below) and a stack. A run whose
 figures hinge on a decision this scheme does not reproduce (a full stack, a prominence

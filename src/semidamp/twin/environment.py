@@ -65,8 +65,8 @@ def environment_for(scenario, mass: float | None = None) -> Environment:
 
 
 def contact_time(env: Environment) -> float:
-    """The tool–face contact's solref time constant τ_c = 0.6/ω_e [s] (why:
-    :mod:`semidamp.twin.model`)."""
+    """The tool–face contact's solref time constant τ_c = :data:`CONTACT_TIME`/ω_e [s],
+    ω_e = √(k_e/m_p) (why: :mod:`semidamp.twin.model`)."""
     return CONTACT_TIME / math.sqrt(env.stiffness / env.mass)
 
 
