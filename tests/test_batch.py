@@ -115,7 +115,8 @@ def test_the_lanes_give_the_per_run_loops_figures_to_the_bit():
     side by side, one vectorised pass per period) does the per-run loop's operations in
     its order: the same figures and status, bit for bit, on every scenario of the set
     (and so the scalar path's, by the test above), with lanes refilled as runs end, runs
-    that start in contact, a p(t) of 5 terms (run alone), and a batch smaller than the lanes."""
+    that start in contact, a p(t) of 5 terms (run alone), a batch of fewer runs than lanes
+    and one too small for them (run on the per-run loop); the lanes take most periods."""
     from semidamp.batch.accum import N_OUT
     from semidamp.batch.lanes import LANES, run_lanes
     from semidamp.batch.sampled import ST_SIZE, run_serial
@@ -124,9 +125,11 @@ def test_the_lanes_give_the_per_run_loops_figures_to_the_bit():
     scns = random_scenarios(N) + [sd.load_scenario("paper-fig4", quartic)]
     P = np.stack([batch.parameters(s) for s in scns])
     assert len(P) > 2 * LANES and P[-1, 17] == 5 and (P[:, 11] >= 0).any()
-    for rows in (P, P[-3:]):
-        OUT, ST = np.empty((len(rows), N_OUT)), np.empty((len(rows), ST_SIZE))
+    periods = np.ceil(P[:, 10] / P[:, 9] - 1e-9)
+    for rows, share in ((P, 0.5), (P[-11:], 0.3), (P[-3:], 0.0)):
+        OUT, ST = np.full((len(rows), N_OUT), np.pi), np.full((len(rows), ST_SIZE), np.pi)
         REF, RST = np.empty_like(OUT), np.empty_like(ST)
-        run_lanes(rows, OUT, ST)
+        taken = run_lanes(rows, OUT, ST)
         run_serial(rows, REF, RST)
-        assert (OUT.view(np.int64) == REF.view(np.int64)).all() and (ST == RST).all()
+        assert (OUT.view(np.int64) == REF.view(np.int64)).all() and (ST.view(np.int64) == RST.view(np.int64)).all()
+        assert taken >= share * periods[-len(rows):].sum()

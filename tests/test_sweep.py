@@ -112,10 +112,13 @@ def test_cli_grid_heat_map(tmp_path, capsys):
     assert code == 0 and png.stat().st_size > 1000
 
 
-def _free_port():
+@pytest.fixture
+def closed_port():
+    """A loopback port held bound but not listening for the test: a connection to it is
+    refused, and no other process (another test worker's Dask cluster) can take it."""
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+        yield s.getsockname()[1]
 
 
 @pytest.mark.parametrize("args, names", [
@@ -130,9 +133,9 @@ def _free_port():
     (["--vary", "environment.damping=0:40", "--samples", "2", "--scheduler", "tcp://127.0.0.1:{port}"],
      "cannot reach the scheduler"),
 ])
-def test_cli_bad_input_is_one_line_and_exit_2_with_no_file(tmp_path, capsys, args, names):
+def test_cli_bad_input_is_one_line_and_exit_2_with_no_file(tmp_path, capsys, args, names, closed_port):
     out = tmp_path / "s.csv"
-    args = [a.replace("{port}", str(_free_port())) for a in args]
+    args = [a.replace("{port}", str(closed_port)) for a in args]
     code, stdout, err = cli(capsys, SCN, *args, "--set", "sim.duration=0.5", "--out", str(out), "--quiet")
     assert code == 2
     assert len(err.strip().splitlines()) == 1 and names in err, err

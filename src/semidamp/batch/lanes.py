@@ -37,7 +37,8 @@ __all__ = ["run_lanes", "LANES"]
 LANES = 16
 _B = LANES
 _NPOLY = 3          # coefficients of p(t) a lane evaluates (x_d of degree <= 2); rows with more run alone
-_FLAGS = 8          # periods a run may leave to the per-run code before it runs there to its end
+_FLAGS = 8          # periods a run may leave to the per-run code (not counting the ends of the
+                    # tight loop's stretches of 65,536 periods) before it runs there to its end
 _DRAIN = LANES // 4
 
 # rows of the lane table F (field i of lane j at i * LANES + j): what a period changes,
@@ -90,8 +91,8 @@ def _pass(F):
     each a period of ``tight.tight`` in free motion (its law, ``plain``'s operations on a
     free plain period, the step and its crossing test, in their order), or, for a lane
     that cannot take it, nothing but ``F[_FLAG]`` set (a lane already flagged is idle).
-    Returns the passes made."""
-    n = 0
+    Returns the lane-periods taken."""
+    taken = 0
     while True:
         flags, active = 0, 0
         for j in range(_B):
@@ -127,6 +128,7 @@ def _pass(F):
             ok = not bad
             active += 0 if idle else 1
             flags += 0 if (ok or idle) else 1
+            taken += 1 if ok else 0
             F[_FLAG + j] = 0.0 if ok else 1.0
             F[_K + j] = k + 1.0 if ok else k
             F[_X + j] = x1 if ok else x
@@ -143,9 +145,8 @@ def _pass(F):
             F[_TPREV + j] = t if ok else F[_TPREV + j]
             F[_FPREV + j] = f if ok else F[_FPREV + j]
             F[_SEGPREV + j] = seg if ok else F[_SEGPREV + j]
-        n += 1
         if flags > 0 or active == 0:
-            return n
+            return taken
 
 
 @njit(cache=True)
@@ -172,14 +173,15 @@ def _follow(P, i, F, j, S, stack, Q, CF, ND, OUT, STATUS, periods):
 def run_lanes(P, OUT, STATUS):
     """Every row of P (parameters, ``sampled.P_SIZE`` columns) into OUT (``accum.N_OUT``
     figures) and STATUS (``sampled.ST_SIZE`` values), the approaches in :data:`LANES` lanes;
-    the same values as :func:`~semidamp.batch.sampled.run_serial`."""
+    the same values as :func:`~semidamp.batch.sampled.run_serial`. Returns the periods the
+    lanes took."""
     n = P.shape[0]
     S, stack, Q = np.empty((_B, A.N_SLOTS)), np.empty((_B, A.STACK, 7)), np.empty((_B, Q_SIZE))
     CF, ND = np.empty((_B, 2, 6)), np.empty((_B, 2, 5, 6))
     F = np.zeros(_NF * _B)
     sid = np.full(_B, -1, dtype=np.int64)
     flags = np.zeros(_B, dtype=np.int64)
-    nxt, live = 0, 0
+    nxt, live, taken = 0, 0, 0
     for j in range(_B):
         F[_FLAG + j] = 1.0
     while True:
@@ -191,20 +193,21 @@ def run_lanes(P, OUT, STATUS):
                     live += 1
                 nxt += 1
         if live == 0:
-            return
+            return taken
         if live < _DRAIN and nxt >= n:               # the last few: on the per-run code
             for j in range(_B):
                 if sid[j] >= 0:
                     _take(F, j, S[j], Q[j])
                     _follow(P, sid[j], F, j, S[j], stack[j], Q[j], CF[j], ND[j], OUT, STATUS, 0)
                     sid[j] = -1
-            return
-        _pass(F)
+            return taken
+        taken += _pass(F)
         for j in range(_B):
             if F[_FLAG + j] == 0.0 or sid[j] < 0:
                 continue
+            if F[_K + j] < F[_KSTOP + j]:            # (the end of a tight-loop stretch is not the run's)
+                flags[j] += 1
             _take(F, j, S[j], Q[j])
-            flags[j] += 1
             if not _follow(P, sid[j], F, j, S[j], stack[j], Q[j], CF[j], ND[j], OUT, STATUS,
                            1 if flags[j] <= _FLAGS else 0):
                 sid[j] = -1
