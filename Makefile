@@ -43,4 +43,4 @@ fuzz: $(STAMP)
 	FUZZ_SCALE=10 MPLBACKEND=Agg $(BIN)/python -m pytest -q tests/test_fuzz.py
 
 clean:
-	rm -rf $(VENV) out build src/*.egg-info
+	rm -rf $(VENV) out build src/*.egg-info .numba-cache

@@ -1,4 +1,19 @@
+import hashlib
 import os
+import pathlib
+import shutil
+
+# numba's disk cache checks only the source file of the function it caches, not those of the
+# functions compiled into it (batch.lanes.run_lanes holds sampled.drive, tight.tight, ...): an
+# edit to one of those would leave a stale kernel. The tests' cache is keyed by every source file.
+_SRC = pathlib.Path(__file__).resolve().parents[1] / "src" / "semidamp"
+if _SRC.is_dir() and "NUMBA_CACHE_DIR" not in os.environ:
+    _key = hashlib.sha1(b"".join(f.read_bytes() for f in sorted(_SRC.rglob("*.py")))).hexdigest()[:16]
+    _root = _SRC.parents[1] / ".numba-cache"
+    for _old in (_root.iterdir() if _root.is_dir() else []):
+        if _old.name != _key:
+            shutil.rmtree(_old, ignore_errors=True)
+    os.environ["NUMBA_CACHE_DIR"] = str(_root / _key)
 
 # semidamp's matrices are 2×2 to 5×5: BLAS threads only contend on a busy machine. matplotlib
 # below loads NumPy before semidamp could set this, so set it here, first.
