@@ -22,14 +22,12 @@ run. When fewer than :data:`_DRAIN` lanes are live, the rest run on the per-run 
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
 from . import accum as A
 from .sampled import (DONE, Q_H, Q_HAS, Q_K, Q_KSTOP, Q_M, Q_RT, Q_RU, Q_RV, Q_RX, Q_S0, Q_SIZE, Q_U, Q_V, Q_X,
-                      close, drive, setup)
+                      close, drive, region, setup)
 
 __all__ = ["run_lanes", "LANES"]
 
@@ -66,7 +64,8 @@ def _put(F, j, p, S, Q, CF):
     F[_TPREV + j], F[_FPREV + j], F[_SEGPREV + j] = S[A.T_PREV], S[A.F_PREV], S[A.SEG_PREV]
     h = Q[Q_H]
     F[_KSTOP + j], F[_T + j], F[_SEG + j], F[_FSCALE + j] = Q[Q_KSTOP], p[9], S[A.SEG], S[A.FSCALE]
-    F[_C + j], F[_LIMIT + j], F[_H + j], F[_HTOL + j], F[_H2 + j] = p[1], p[13], h, 1e-9 * h, 2.0 * h
+    c = region(p, -1.0)[3]                           # the free region's c = b + b_e (b_e = 0)
+    F[_C + j], F[_LIMIT + j], F[_H + j], F[_HTOL + j], F[_H2 + j] = c, p[13], h, 1e-9 * h, 2.0 * h
     for i in range(6):
         F[_C00 + i * _B + j] = CF[0, i]
     F[_KP1 + j], F[_KD + j] = -p[15], -p[16]
