@@ -261,3 +261,26 @@ def test_the_noise_is_what_the_scalar_path_draws(quiet):
         speed.run_speed_batch(P, np.empty((1, 18)), np.empty((1, 5)))
     with pytest.raises(ValueError, match="draws a row"):
         speed.run_speed_batch(P, np.empty((1, 18)), np.empty((1, 5)), Z[:, :10], index)
+
+
+def test_the_sensor_row_is_computed_once_per_section_and_period(monkeypatch):
+    """``sensing.row`` keeps each (section, period)'s row: the same values as computing it,
+    a copy each time, and −0.0 apart from 0.0 (keyed to the bit)."""
+    from semidamp.batch import sensing
+    s = sd.load_scenario("ur10-plate-semiactive-real").sensor
+    T = 0.01
+    monkeypatch.setattr(sensing, "_ROWS", {})
+    calls = []
+    compute = sensing._row
+    monkeypatch.setattr(sensing, "_row", lambda *a: calls.append(a) or compute(*a))
+    for _ in range(3):
+        sensing.row(dataclasses.replace(s), T)            # equal sections, not the same object
+    assert len(calls) == 1
+    a = sensing.row(s, T)
+    assert (a == sensing._row(s, T)).all()
+    a[:] = -1.0
+    assert (sensing.row(s, T) == sensing._row(s, T)).all()
+    neg = dataclasses.replace(s, position_bias=-0.0)      # row[2]: the position channel's bias
+    pos = dataclasses.replace(s, position_bias=0.0)
+    assert math.copysign(1.0, sensing.row(neg, T)[2]) == -1.0 and math.copysign(1.0, sensing.row(pos, T)[2]) == 1.0
+    assert (sensing.row(s, 0.02) == sensing._row(s, 0.02)).all() and not (sensing.row(s, 0.02) == a).all()

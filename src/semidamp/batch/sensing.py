@@ -16,6 +16,8 @@ quantization, sample delay, dropout, and the velocity differentiated from the po
 
 from __future__ import annotations
 
+import dataclasses
+
 import math
 
 import numpy as np
@@ -49,7 +51,25 @@ def unsupported(sensor) -> str | None:
 def row(sensor, period: float) -> np.ndarray:
     """The kernel's sensor row (:data:`SN_SIZE` values) of a ``sensor`` section read at the
     control ``period`` [s] (the low-pass α of :func:`~semidamp.signals.filters.filter_alpha`
-    at each channel's sample period, which also checks its Nyquist limit)."""
+    at each channel's sample period, which also checks its Nyquist limit). A sweep's rows
+    share their sensor section: the row is computed once for each section and period, keyed
+    by their values to the bit (``float.hex``: −0.0 and 0.0 are two keys)."""
+    key = tuple(v.hex() if isinstance(v, float) else v for v in (getattr(sensor, f.name) for f in
+                                                                  dataclasses.fields(sensor)))
+    key += (float(period).hex(),)
+    r = _ROWS.get(key)
+    if r is None:
+        if len(_ROWS) >= 256:
+            _ROWS.clear()
+        r = _ROWS[key] = _row(sensor, period)
+    return r.copy()
+
+
+_ROWS: dict = {}
+
+
+def _row(sensor, period: float) -> np.ndarray:
+    """:func:`row`, computed."""
     from ..sensors import make_sensors
     from ..signals.filters import filter_alpha
     suite = make_sensors(sensor)
