@@ -35,8 +35,8 @@ from ..control.base import Law, PiecewiseAffine
 from ..control.speed import SpeedMode
 from ..plant import make_plant
 
-__all__ = ["stability", "stability_verdict", "mode_matrices", "mode_laws", "paper_conditions", "stable_intervals", "stable_ke_range",
-           "largest_stable_period", "spectral_map", "BV_POINTS", "KE_SCAN"]
+__all__ = ["stability", "stability_verdict", "mode_matrices", "mode_laws", "paper_conditions", "stable_intervals",
+           "stable_ke_range", "largest_stable_period", "spectral_map", "BV_POINTS", "KE_SCAN"]
 
 #: Number of frozen b_v values per contact mode.
 BV_POINTS = 21

@@ -17,7 +17,6 @@ quantization, sample delay, dropout, and the velocity differentiated from the po
 from __future__ import annotations
 
 import dataclasses
-
 import math
 
 import numpy as np
