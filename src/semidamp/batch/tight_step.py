@@ -12,7 +12,8 @@ numba inlines it into each caller's IR, so its tuples stay in registers) for a p
 - *plain*: the interval and the row change only running sums, maxima and the last
   values (the same operations as :mod:`~semidamp.batch.accum`, in the same order), or
 - *special*: anything else (a sub-step after an event, ẋ turning twice inside, a new
-  force scale, a refinement of the settling time, the first rows of a phase): nothing
+  force scale while a peak of the prominence stack is undecided, a refinement of the
+  settling time, the first rows of a phase): nothing
   is written, and the caller writes the locals back into ``S``, runs the two functions
   of :mod:`~semidamp.batch.accum` and reads the locals again.
 
@@ -82,14 +83,15 @@ def _stack_view(S, stack):
 @njit(cache=True)
 def load(S, stack):
     """The metric state a plain period reads and writes, from ``S`` and the open phase's
-    stack, as one tuple of locals (the last three: the bounds of :func:`_stack_view` and
-    whether a peak is undecided, 1.0 or 0.0)."""
+    stack, as one tuple of locals (then the gap and the bounds of :func:`_stack_view`,
+    whether a peak is undecided, 1.0 or 0.0, and the force scale [N])."""
     gap, lo, hi, undecided = _stack_view(S, stack)
     und = 1.0 if undecided else 0.0
     return (S[A.ENERGY], S[A.SQ], S[A.RES_T], S[A.RES_F], S[A.NROWS], S[A.T_PREV], S[A.F_PREV], S[A.SEG_PREV],
             S[A.ST_T], S[A.ST_F], S[A.ST_SEG], S[A.ST_PEND], S[A.ST_ANY], S[A.XMAX], S[A.PH_ROW], S[A.XP1],
             S[A.XP2], S[A.PH_GMAX], S[A.PH_GMAX_T], S[A.PREV_D], S[A.PREV_D_SET], S[A.PL_VAL], S[A.PL_N],
-            S[A.PL_T], S[A.IM_L], S[A.IM_L_T], S[A.IM_R], S[A.IM_R_T], S[A.XIM], S[A.XIM_L], gap, lo, hi, und)
+            S[A.PL_T], S[A.IM_L], S[A.IM_L_T], S[A.IM_R], S[A.IM_R_T], S[A.XIM], S[A.XIM_L], gap, lo, hi, und,
+            S[A.FSCALE])
 
 
 @njit(cache=True)
@@ -97,7 +99,7 @@ def store(S, stack, st):
     """Write the state ``st`` of :func:`load` back into ``S`` and the open phase's stack."""
     (energy, sq, res_t, res_f, nrows, t_prev, f_prev, seg_prev, st_t, st_f, st_seg, st_pend, st_any, xmax,
      ph_row, xp1, xp2, ph_gmax, ph_gmax_t, prev_d, prev_d_set, pl_val, pl_n, pl_t, im_l, im_l_t, im_r,
-     im_r_t, xim, xim_l, gap, _, _, _) = st
+     im_r_t, xim, xim_l, gap, _, _, _, fscale) = st
     S[A.ENERGY], S[A.SQ], S[A.RES_T], S[A.RES_F], S[A.NROWS] = energy, sq, res_t, res_f, nrows
     S[A.T_PREV], S[A.F_PREV], S[A.SEG_PREV] = t_prev, f_prev, seg_prev
     S[A.FINAL_F], S[A.T_END] = f_prev, t_prev
@@ -105,20 +107,21 @@ def store(S, stack, st):
     S[A.XMAX], S[A.PH_ROW], S[A.XP1], S[A.XP2], S[A.PH_GMAX], S[A.PH_GMAX_T] = xmax, ph_row, xp1, xp2, ph_gmax, ph_gmax_t
     S[A.PREV_D], S[A.PREV_D_SET], S[A.PL_VAL], S[A.PL_N], S[A.PL_T] = prev_d, prev_d_set, pl_val, pl_n, pl_t
     S[A.IM_L], S[A.IM_L_T], S[A.IM_R], S[A.IM_R_T], S[A.XIM], S[A.XIM_L] = im_l, im_l_t, im_r, im_r_t, xim, xim_l
+    S[A.FSCALE] = fscale
     if S[A.INCON] == 1.0:
         stack[int(S[A.NSTACK]) - 1, _GAP] = gap
 
 
 @njit(cache=True)
 def context(S):
-    """What a plain period reads of ``S`` and does not change: F_d [N], the force scale [N],
-    the segment, settling on, in contact, the band [N], ∫F_d² over a unit step's nodes, and
-    the prominence threshold [N] (read again after every special period)."""
-    fd, fscale = S[A.FD], S[A.FSCALE]
+    """What a plain period reads of ``S`` and does not change: F_d [N], the segment,
+    settling on, in contact, the band [N] and ∫F_d² over a unit step's nodes (read again
+    after every special period)."""
+    fd = S[A.FD]
     sq_free = 0.0
     for j in range(5):
         sq_free += A.GL_WEIGHTS[j] * (fd * fd)
-    return fd, fscale, S[A.SEG], S[A.ST_ON] == 1.0, S[A.INCON] == 1.0, A._BAND * fd, sq_free, A._PROM * fscale
+    return fd, S[A.SEG], S[A.ST_ON] == 1.0, S[A.INCON] == 1.0, A._BAND * fd, sq_free
 
 
 @njit(cache=True)
@@ -160,14 +163,16 @@ def plain(st, ctx, nd, h, M, c, kk, ke, be, has, rt, rx, rv, uh, fc, t, x, v, fc
     [N] held over it and ``fc_right`` [N] logged at the row."""
     (energy, sq, res_t, res_f, nrows, t_prev, f_prev, seg_prev, st_t, st_f, st_seg, st_pend, st_any, xmax,
      ph_row, xp1, xp2, ph_gmax, ph_gmax_t, prev_d, prev_d_set, pl_val, pl_n, pl_t, im_l, im_l_t, im_r,
-     im_r_t, xim, xim_l, gap, lo_b, hi_b, und) = st
+     im_r_t, xim, xim_l, gap, lo_b, hi_b, und, fscale) = st
     (n00, n01, n02, n03, n04, n05, n10, n11, n12, n13, n14, n15, n20, n21, n22, n23, n24, n25,
      n30, n31, n32, n33, n34, n35, n40, n41, n42, n43, n44, n45) = nd
-    fd, fscale, seg, st_on, incon, band, sq_free, _ = ctx
+    fd, seg, st_on, incon, band, sq_free = ctx
     # ---- is this period plain? (only the state before it is read) ----
     dt = t - rt
-    if not has or nrows == 0.0 or abs(dt - h) > 1e-9 * h or abs(f) > fscale or (incon and ph_row < 2.0):
+    if not has or nrows == 0.0 or abs(dt - h) > 1e-9 * h or (incon and ph_row < 2.0):
         return SPECIAL, st
+    if abs(f) > fscale and und != 0.0:
+        return SPECIAL, st                         # a new scale moves the bounds of an undecided peak
     fe = ke * x + be * v                           # F at the end of the interval (a left limit if it jumps)
     if incon and st_on and A.jumps(fe, f) and A.band_left(fe, f, fd):
         return SPECIAL, st                         # F jumps into the settling band here: accum's row
@@ -251,6 +256,7 @@ def plain(st, ctx, nd, h, M, c, kk, ke, be, has, rt, rx, rv, uh, fc, t, x, v, fc
     if seg_prev == seg:
         res_f = max(res_f, abs(f - f_prev))
     nrows += 1.0
+    fscale = max(fscale, abs(f))                   # accum's row: the prominence threshold's scale
     if st_on:
         if ext and abs(fs - fd) > band:
             if abs(ke * rx + be * rv - fd) <= band and abs(f - fd) <= band:
@@ -277,7 +283,7 @@ def plain(st, ctx, nd, h, M, c, kk, ke, be, has, rt, rx, rv, uh, fc, t, x, v, fc
             gap = min(gap, f)
     return code, (energy, sq, res_t, res_f, nrows, t_prev, f_prev, seg_prev, st_t, st_f, st_seg, st_pend, st_any,
                   xmax, ph_row, xp1, xp2, ph_gmax, ph_gmax_t, prev_d, prev_d_set, pl_val, pl_n, pl_t, im_l,
-                  im_l_t, im_r, im_r_t, xim, xim_l, gap, lo_b, hi_b, und)
+                  im_l_t, im_r, im_r_t, xim, xim_l, gap, lo_b, hi_b, und, fscale)
 
 
 @njit(cache=True)
@@ -287,8 +293,9 @@ def rare(S, stack, st, ctx, code, t, f):
     plateau, the gap and accum's sample, on the state they read (written first); returns the state."""
     (energy, sq, res_t, res_f, nrows, t_prev, f_prev, seg_prev, st_t, st_f, st_seg, st_pend, st_any, xmax,
      ph_row, xp1, xp2, ph_gmax, ph_gmax_t, prev_d, prev_d_set, pl_val, pl_n, pl_t, im_l, im_l_t, im_r,
-     im_r_t, xim, xim_l, gap, lo_b, hi_b, und) = st
-    thr = ctx[7]
+     im_r_t, xim, xim_l, gap, lo_b, hi_b, und, fscale) = st
+    thr = A._PROM * fscale
+    S[A.FSCALE] = fscale                           # (read by _stack_view)
     if code & EXCURSION:
         S[A.FALLBACK] = max(S[A.FALLBACK], 2.0)
     if code & STACK:
@@ -308,5 +315,5 @@ def rare(S, stack, st, ctx, code, t, f):
             und = 1.0 if undecided else 0.0
     return (energy, sq, res_t, res_f, nrows, t_prev, f_prev, seg_prev, st_t, st_f, st_seg, st_pend, st_any,
             xmax, ph_row, xp1, xp2, ph_gmax, ph_gmax_t, prev_d, prev_d_set, pl_val, pl_n, pl_t, im_l,
-            im_l_t, im_r, im_r_t, xim, xim_l, gap, lo_b, hi_b, und)
+            im_l_t, im_r, im_r_t, xim, xim_l, gap, lo_b, hi_b, und, fscale)
 
