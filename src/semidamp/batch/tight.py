@@ -25,7 +25,7 @@ from .tight_step import PLAIN, SPECIAL, context, load, nodes_of, plain, rare, st
 __all__ = ["law", "tight"]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def law(p, t, x, v, F):
     """F_c [N] of the hybrid controller at a sample (eqs. (3), (7), (9); the compiled
     kernel's arithmetic), for the parameter row ``p`` of :func:`semidamp.batch.parameters`."""
