@@ -56,7 +56,8 @@ from .locate import candidate
 from .sampled import FAIL_DIVERGED, FAIL_NONE, P_SIZE, ST_SIZE, _law, count_event, finish
 from .sensing import SN_SIZE, measure
 from .sensing import new_state as sensor_state
-from .speed_pieces import CONST, LAG, accel, advance, energy, held_form, locate_piece, node_table, pieces
+from .speed_pieces import CONST, LAG, accel, advance, held_form, locate_piece, node_table, pieces
+from .speed_rows import close, end_phase, open_row, row, tie
 from .tight_step import PLAIN, SPECIAL, context, load, nodes_of, plain, rare, store
 
 __all__ = ["unsupported", "parameters", "run_speed", "run_speed_batch", "PS_SIZE"]
@@ -68,8 +69,6 @@ __all__ = ["unsupported", "parameters", "run_speed", "run_speed_batch", "PS_SIZE
 PS_SIZE = P_SIZE + 13 + SN_SIZE
 _SN = P_SIZE + 13
 _MC, _LAG, _ACC, _DELAY, _VMAX, _AW, _EST, _EP, _KMIN, _K0, _B0, _P0K, _P0B = range(P_SIZE, P_SIZE + 13)
-#: Peaks closer than this (relative) tie: see :func:`_tie`.
-TIE = 1e-12
 
 
 def unsupported(scenario) -> str | None:
@@ -127,65 +126,6 @@ def parameters(scenario) -> np.ndarray:
 
 
 @njit(cache=True)
-def _row(S, stack, t, x, v, ke, be, M, c, k, tr, xr, vr, uh):
-    """``accum.row``; a row at the time of the previous row of the same contact phase
-    (a segment that changes dynamics, a piece of zero length) is not a second grid
-    point of the phase (the metrics drop repeated times there)."""
-    if S[A.INCON] == 1.0 and S[A.PH_ROW] > 0.0 and t == S[A.T_PREV]:
-        S[A.INCON] = 0.0
-        A.row(S, stack, t, x, ke * x + be * v, M, c, k, ke, be, tr, xr, vr, uh)
-        S[A.INCON] = 1.0
-        return
-    r0, rt0 = S[A.PH_RMAX], S[A.PH_RMAX_T]
-    A.row(S, stack, t, x, ke * x + be * v, M, c, k, ke, be, tr, xr, vr, uh)
-    if S[A.PH_RMAX] != r0:
-        _tie(S, r0, rt0, S[A.PH_RMAX], S[A.PH_RMAX_T])
-
-
-@njit(cache=True)
-def _tie(S, a, ta, b, tb):
-    """Flag two peaks of F at different times that tie to rounding (``peak_time_s``
-    then hinges on the last bit of each refinement: the scalar path decides)."""
-    if a > -math.inf and ta != tb and abs(b - a) <= TIE * abs(b):
-        S[A.FALLBACK] = max(S[A.FALLBACK], 6.0)
-
-
-@njit(cache=True)
-def _end_phase(S):
-    """Before ``accum`` closes a contact phase: does its best peak tie the run's so far?"""
-    if S[A.PH_ON] == 1.0:
-        best, t = (S[A.PH_RMAX], S[A.PH_RMAX_T]) if S[A.PH_RMAX] > S[A.PH_GMAX] else (S[A.PH_GMAX], S[A.PH_GMAX_T])
-        _tie(S, S[A.PEAK], S[A.PEAK_T], best, t)
-
-
-@njit(cache=True)
-def _close(S, stack, R, t, x, v, v_row, fc, ke, be, nd_lag, nd_free, T, scratch):
-    """A row at t [s] that ends the open interval (started at the row held in R:
-    t, x, ẋ, kind, w, F_c, τ): its integrals and extrema up to (x [m], ẋ = v [m/s]), and
-    the row's figures at ẋ = v_row [m/s] (the ideal follower's velocity jumps there)."""
-    rt, rx, rv, kind, w, rfc, lag = R[0], R[1], R[2], int(R[3]), R[4], R[5], R[6]
-    M, c, k, uh = held_form(kind, w, lag)
-    if t > rt:                                   # (an interval of zero length adds nothing)
-        dt, hn = t - rt, T
-        nd = nd_lag if kind == LAG else nd_free
-        if not abs(dt - T) <= 1e-9 * T:          # a piece shorter than the period
-            node_table(kind, lag, dt, scratch)
-            nd, hn = scratch, dt
-        e, fb = S[A.ENERGY], S[A.FALLBACK]
-        A.interval(S, M, c, k, ke, be, rt, rx, rv, t, x, v, uh, uh, nd, hn)
-        S[A.ENERGY], S[A.FALLBACK] = e, fb      # the plant's input is not F_c: ∫|F_c ẋ| is ours
-        energy(S, M, c, k, ke, be, rx, rv, x, v, uh, rfc, fc, dt, nd)
-    _row(S, stack, t, x, v_row, ke, be, M, c, k, rt, rx, rv, uh)
-
-
-@njit(cache=True)
-def _open(R, t, x, v, kind, w, fc):
-    """Hold the first row of the next interval: t [s], x [m], ẋ [m/s], its piece (kind,
-    w) and the command F_c [N] logged there."""
-    R[0], R[1], R[2], R[3], R[4], R[5] = t, x, v, kind, w, fc
-
-
-@njit(cache=True)
 def _run(p, out, status, Z):
     """One run of parameters p (:data:`PS_SIZE`) into its figures ``out`` and ``status``:
     ``sim.velocity.speed_plant`` driven by ``sim.common.sampler`` and
@@ -219,7 +159,7 @@ def _run(p, out, status, Z):
     q, sst, zi = p[_SN:], sensor_state(), 0      # the sensor row, its channels' state, the next draw
     ideal = q[0] == 1.0
     scratch = np.empty((5, 6))
-    R = np.zeros(7)                              # the open interval's first row (see _close)
+    R = np.zeros(7)                              # the open interval's first row (see speed_rows.close)
     R[6] = lag
     seg_kind = -1
     n_periods = math.ceil(t_end / T - 1e-9)
@@ -271,36 +211,40 @@ def _run(p, out, status, Z):
                 v_end = v                        # (a jump is only at the sample)
             t1 = tc + d
             if seg_kind >= 0 and kind == seg_kind:
-                # the same piece goes on: a plain period on the locals, else the state to S and _close
+                # the same piece goes on: a plain period on the locals, else the state to S and close
                 if not live:
                     st, ctx, live = load(S, stack), context(S), True
                 Mh, ch, kh, uh = held_form(kind, R[4], lag)
                 code = SPECIAL
-                if tc != st[5]:                  # (a repeated time is _row's)
+                if tc != st[5]:                  # (a repeated time is speed_rows.row's)
                     f = ke * x + be * v
-                    code, st = plain(st, ctx, ndt_lag if kind == LAG else ndt_free, T, Mh, ch, kh, ke, be, True,
-                                     R[0], R[1], R[2], uh, R[5], tc, x, v_end, u, f)
+                    if kind == LAG:              # (one inlined body each: no select of the two tables)
+                        code, st = plain(st, ctx, ndt_lag, T, Mh, ch, kh, ke, be, True,
+                                         R[0], R[1], R[2], uh, R[5], tc, x, v_end, u, f)
+                    else:
+                        code, st = plain(st, ctx, ndt_free, T, Mh, ch, kh, ke, be, True,
+                                         R[0], R[1], R[2], uh, R[5], tc, x, v_end, u, f)
                     if code > PLAIN:
                         r0, rt0 = S[A.PH_RMAX], S[A.PH_RMAX_T]
                         st = rare(S, stack, st, ctx, code, tc, f)
                         if S[A.PH_RMAX] != r0:
-                            _tie(S, r0, rt0, S[A.PH_RMAX], S[A.PH_RMAX_T])
+                            tie(S, r0, rt0, S[A.PH_RMAX], S[A.PH_RMAX_T])
                 if code == SPECIAL:
                     store(S, stack, st)
                     live = False
-                    _close(S, stack, R, tc, x, v_end, v, u, ke, be, nd_lag, nd_free, T, scratch)
+                    close(S, stack, R, tc, x, v_end, v, u, ke, be, nd_lag, nd_free, T, scratch)
             elif live:
                 store(S, stack, st)
                 live = False
             if seg_kind >= 0 and kind != seg_kind:
                 # the dynamics change: the segment ends here and a new one starts at this point
-                _close(S, stack, R, tc, x, v_end, v, u, ke, be, nd_lag, nd_free, T, scratch)
+                close(S, stack, R, tc, x, v_end, v, u, ke, be, nd_lag, nd_free, T, scratch)
                 S[A.SEG] += 1.0                  # the same contact phase goes on
-                _row(S, stack, tc, x, v, ke, be, 1.0, 0.0, 0.0, tc, x, v, 0.0)
+                row(S, stack, tc, x, v, ke, be, 1.0, 0.0, 0.0, tc, x, v, 0.0)
             elif seg_kind < 0:
-                _row(S, stack, tc, x, v, ke, be, 1.0, 0.0, 0.0, tc, x, v, 0.0)
+                row(S, stack, tc, x, v, ke, be, 1.0, 0.0, 0.0, tc, x, v, 0.0)
             seg_kind = kind
-            _open(R, tc, x, v, kind, w, u)
+            open_row(R, tc, x, v, kind, w, u)
             while True:
                 x1, v1, a1 = advance(kind, x, v, w, t1 - tc, lag)
                 a0 = accel(kind, v, w, lag)
@@ -318,17 +262,17 @@ def _run(p, out, status, Z):
                 xe = 0.0                         # snapped onto the surface
                 s0 = -s0
                 events, stuck, fail = count_event(events, stuck, max_events, te, tc)
-                _close(S, stack, R, te, xe, ve, ve, u, ke, be, nd_lag, nd_free, T, scratch)
+                close(S, stack, R, te, xe, ve, ve, u, ke, be, nd_lag, nd_free, T, scratch)
                 A.event(S, s0 > 0.0, te, ve)
                 if fail != FAIL_NONE:
                     t_fail = te
                     break
                 ke, be = (ke_e, be_e) if s0 > 0.0 else (0.0, 0.0)
-                _end_phase(S)
+                end_phase(S)
                 A.begin_segment(S, stack, s0 > 0.0, te)
                 x, v, tc = xe, ve, te
-                _row(S, stack, tc, x, v, ke, be, 1.0, 0.0, 0.0, tc, x, v, 0.0)
-                _open(R, tc, x, v, kind, w, u)
+                row(S, stack, tc, x, v, ke, be, 1.0, 0.0, 0.0, tc, x, v, 0.0)
+                open_row(R, tc, x, v, kind, w, u)
                 if t1 <= tc:
                     break
             if fail != FAIL_NONE:
@@ -339,14 +283,14 @@ def _run(p, out, status, Z):
         if fail != FAIL_NONE:
             break
         if not abs(x) <= limit:                  # NaN and inf fail too
-            _close(S, stack, R, t_next, x, v, v, u, ke, be, nd_lag, nd_free, T, scratch)
+            close(S, stack, R, t_next, x, v, v, u, ke, be, nd_lag, nd_free, T, scratch)
             fail, t_fail = FAIL_DIVERGED, t_next
             break
     if live:
         store(S, stack, st)
     if fail == FAIL_NONE:
-        _close(S, stack, R, t_end, x, v, v, u, ke, be, nd_lag, nd_free, T, scratch)
-    _end_phase(S)
+        close(S, stack, R, t_end, x, v, v, u, ke, be, nd_lag, nd_free, T, scratch)
+    end_phase(S)
     finish(S, stack, out, status, fail, t_fail, events)
 
 
