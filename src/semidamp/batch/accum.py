@@ -26,6 +26,7 @@ from numba import njit
 
 from ..analysis.intervals import NODES, WEIGHTS
 from ..analysis.metrics import PROMINENCE, SETTLING_BAND
+from ._jit import borrowed
 from .held import held_coefficients, held_eval
 from .locate import root_of
 
@@ -62,7 +63,7 @@ def new_state(fd):
     return S, np.zeros((STACK, 7))
 
 
-@njit(cache=True)
+@borrowed
 def begin_segment(S, stack, contact, first_row_time):
     """Start a new segment (contact or free); closes a contact phase that ends here."""
     if S[PH_ON] == 1.0:
@@ -81,7 +82,7 @@ def begin_segment(S, stack, contact, first_row_time):
         S[NSTACK], S[UNDECIDED] = 1.0, 0.0
 
 
-@njit(cache=True)
+@borrowed
 def _end_phase(S, stack):
     S[PH_ON] = 0.0
     if S[PH_GMAX] > S[PEAK]:
@@ -90,7 +91,7 @@ def _end_phase(S, stack):
         S[PEAK], S[PEAK_T] = S[PH_RMAX], S[PH_RMAX_T]
 
 
-@njit(cache=True)
+@borrowed
 def event(S, contact, t, v):
     """A located contact (``contact`` True) or release at t [s] with velocity v [m/s]."""
     if contact:
@@ -108,7 +109,7 @@ def event(S, contact, t, v):
             S[AIR_REL] = t
 
 
-@njit(cache=True)
+@borrowed
 def interval(S, M, c, k, ke, be, t0, x0, v0, t1, x1, v1, u, u_right, nodes, hn):
     """One grid interval [t0, t1] [s] of the current segment: region M [kg], c = b + b_e
     [N·s/m], k = k_e [N/m], F = ke x + be ẋ, command u [N] held (``u_right``: the command
@@ -200,7 +201,7 @@ def band_left(fe, f, fd):
     return abs(fe - fd) > band and abs(f - fd) <= band
 
 
-@njit(cache=True)
+@borrowed
 def _settle(S, t, f, seg, M, c, k, ke, be, tr, xr, vr, u):
     """One point (a row, or an interior extremum) of the settling search; the interval
     that holds it starts at (tr, xr, vr) in region (M, c, k, ke, be) with u held."""
@@ -225,7 +226,7 @@ def _settle(S, t, f, seg, M, c, k, ke, be, tr, xr, vr, u):
                 S[SETTLED] = tr + root_of(2, M, c, k, ke, be, xr, vr, u, sgn * level, a, b)
 
 
-@njit(cache=True)
+@borrowed
 def row(S, stack, t, x, f, M, c, k, ke, be, tr, xr, vr, u):
     """A row at t [s] with x [m] and F_e = f [N], after the :func:`interval` that ends
     at it (which started at (tr, xr, vr) with u held in region M, c, k, ke, be)."""
@@ -283,7 +284,7 @@ def row(S, stack, t, x, f, M, c, k, ke, be, tr, xr, vr, u):
     _sample(S, stack, f, thr)
 
 
-@njit(cache=True)
+@borrowed
 def _push_peak(S, stack, thr):
     P = S[PL_VAL]
     R, RT = P, S[PL_T]
@@ -319,7 +320,7 @@ def _push_peak(S, stack, thr):
     S[NSTACK] = n + 1
 
 
-@njit(cache=True)
+@borrowed
 def _compact(S, stack, n):
     """Drop decided entries whose refined value is below the phase's best so far (they
     cannot raise it), their gaps merged into the entry before; returns the new size."""
@@ -329,12 +330,13 @@ def _compact(S, stack, n):
             stack[j - 1, _GAP] = min(stack[j - 1, _GAP], stack[i, _GAP])
             continue
         if j != i:
-            stack[j, :] = stack[i, :]
+            for col in range(stack.shape[1]):        # (a slice copy would allocate a temporary)
+                stack[j, col] = stack[i, col]
         j += 1
     return j
 
 
-@njit(cache=True)
+@borrowed
 def _sample(S, stack, y, thr):
     n = int(S[NSTACK])
     stack[n - 1, _GAP] = min(stack[n - 1, _GAP], y)
@@ -367,7 +369,7 @@ def _sample(S, stack, y, thr):
 N_OUT = 18
 
 
-@njit(cache=True)
+@borrowed
 def finish(S, stack, out):
     """Close the run and write its figures into ``out`` (``N_OUT`` values, NaN for None)."""
     if S[PH_ON] == 1.0:

@@ -13,6 +13,7 @@ import numpy as np
 from numba import njit
 
 from ..sim.propagate import _SERIES, _SERIES_MAX
+from ._jit import borrowed
 
 __all__ = ["held_coefficients", "held_eval", "SER_START", "SER_FO", "SER_FE"]
 
@@ -28,7 +29,7 @@ def _phi1(z):
     return math.expm1(z) / z if z != 0.0 else 1.0
 
 
-@njit(cache=True)
+@borrowed
 def held_coefficients(M, c, k, t):
     """(c0..c5) of the exact step of length t [s]: x(t) = c0 x + c1 v + c2 u,
     ẋ(t) = c3 x + c4 v + c5 u, for mass M [kg], damping c [N·s/m], stiffness k [N/m]."""
@@ -84,7 +85,7 @@ def held_coefficients(M, c, k, t):
     return p11, s, g * t * t * im, -w * s, p22, s * im
 
 
-@njit(cache=True)
+@borrowed
 def held_eval(M, c, k, x0, v0, u, t):
     """(x [m], ẋ [m/s], ẍ [m/s²]) t [s] after (x0, v0) with u [N] held
     (``HeldInput2.evaluate``)."""

@@ -6,8 +6,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from ._jit import borrowed
 from .held import held_coefficients, held_eval
 from .motion import HELD, fd
 
@@ -17,7 +16,7 @@ T_TOL = 1e-15
 EPS = 2.220446049250313e-16
 
 
-@njit(cache=True)
+@borrowed
 def candidate(s, x0, v0, a0, x1, v1, a1, dt):
     """1: a sign change of s·x over the interval, 2: a dip that may reach x = 0, 0: neither
     (``events._candidate`` for the surface guard on side s)."""
@@ -31,7 +30,7 @@ def candidate(s, x0, v0, a0, x1, v1, a1, dt):
     return 0
 
 
-@njit(cache=True)
+@borrowed
 def newton(motion, args, kind, sign, a, b, fa, fb):
     """``events._newton`` on :func:`~semidamp.batch.motion.fd` of ``motion`` (held-input
     plant or speed-mode piece) with ``args``: root in [a, b], f(a) >= 0 > f(b)."""
@@ -61,7 +60,7 @@ def newton(motion, args, kind, sign, a, b, fa, fb):
     return t
 
 
-@njit(cache=True)
+@borrowed
 def locate_with(motion, args, s, x0, v0, a0, x1, v1, a1, ta, tb):
     """The crossing time [s] of x = 0 out of side s in [ta, tb], or NaN
     (``first_crossing_between`` for the surface guard), on ``motion`` with ``args`` (see
@@ -84,14 +83,14 @@ def locate_with(motion, args, s, x0, v0, a0, x1, v1, a1, ta, tb):
     return newton(motion, args, 0, 1.0, ta, tm, ha, hm)
 
 
-@njit(cache=True)
+@borrowed
 def locate(s, M, c, k, x0, v0, a0, x1, v1, a1, u, ta, tb):
     """The crossing time [s] of x = 0 out of side s in [ta, tb], or NaN, for the
     held-input plant M ẍ + c ẋ + k x = u (:func:`locate_with`)."""
     return locate_with(HELD, (s, M, c, k, x0, v0, u, ta), s, x0, v0, a0, x1, v1, a1, ta, tb)
 
 
-@njit(cache=True)
+@borrowed
 def root_of(which, M, c, k, ke, be, x0, v0, u, level, a, b):
     """A root in [a, b] (local times [s]) of one output of the held-input solution,
     bracketed by a sign change: which 0 is ẋ, 1 is Ḟ = k_e ẋ + b_e ẍ, 2 is
@@ -127,7 +126,7 @@ def root_of(which, M, c, k, ke, be, x0, v0, u, level, a, b):
     return t
 
 
-@njit(cache=True)
+@borrowed
 def _out(which, M, c, k, ke, be, x0, v0, u, level, t):
     x, v, acc = held_eval(M, c, k, x0, v0, u, t)
     jerk = (-c * acc - k * v) / M
@@ -138,7 +137,7 @@ def _out(which, M, c, k, ke, be, x0, v0, u, level, t):
     return ke * x + be * v - level, ke * v + be * acc
 
 
-@njit(cache=True)
+@borrowed
 def _out_scale(which, M, c, k, ke, be, x0, v0, u, level, t):
     """:func:`_out` at t, and the sum of the magnitudes of the terms of its output
     (the scale of its rounding)."""

@@ -13,8 +13,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from ._jit import borrowed
 from .held import held_eval
 
 __all__ = ["HELD", "PIECE", "CONST", "RAMP", "LAG", "advance", "accel", "fd"]
@@ -23,7 +22,7 @@ HELD, PIECE = 0, 1
 CONST, RAMP, LAG = 0, 1, 2          # kinds of piece: ẋ = v; v̇ = ±a; τ v̇ = v_r − v
 
 
-@njit(cache=True)
+@borrowed
 def advance(kind, x, v, w, dt, lag):
     """(x, ẋ, ẍ) after dt [s] of one piece: ``sim.velocity.advance`` on floats."""
     if kind == CONST:
@@ -36,7 +35,7 @@ def advance(kind, x, v, w, dt, lag):
     return x + w * dt + gap * lag * (1.0 - e), v1, (w - v1) / lag
 
 
-@njit(cache=True)
+@borrowed
 def accel(kind, v, w, lag):
     """ẍ [m/s²] of a piece at velocity v [m/s] (``sim.velocity._accel``)."""
     return 0.0 if kind == CONST else (w if kind == RAMP else (w - v) / lag)
@@ -44,7 +43,7 @@ def accel(kind, v, w, lag):
 
 
 
-@njit(cache=True)
+@borrowed
 def fd(motion, args, which, sign, t):
     """(f, f') at t [s] of the motion from its start (args, see the module): which 0 is
     the guard (s·x, s·ẋ), 1 its slope (sign·s·ẋ, sign·s·ẍ) (``events._refine``'s

@@ -23,6 +23,7 @@ import numpy as np
 from numba import njit
 
 from . import accum as A
+from ._jit import borrowed
 from .held import held_coefficients
 from .locate import candidate, locate
 from .tight import law as _law
@@ -41,7 +42,7 @@ _CHUNK = 1 << 16          # RowBuffer.CHUNK: the tight loop hands over to the ge
 _CHATTER = 3
 
 
-@njit(cache=True)
+@borrowed
 def _rho(M, fric, k, b):
     """Spectral radius of one region's (x, ẋ) block (``sim.linear.spectral_radius2``)."""
     cc, d = -k / M, -(fric + b) / M
@@ -105,7 +106,7 @@ def setup(p, S, stack, Q, CF, ND):
     Q[Q_PHASE] = _TOP
 
 
-@njit(cache=True)
+@borrowed
 def region(p, s0):
     """(r, k_e, b_e, c, k) of the side s0: the region index of CF/ND, F = k_e x + b_e ẋ,
     the plant's c = b + b_e [N·s/m] and k = k_e [N/m]."""
@@ -113,7 +114,7 @@ def region(p, s0):
     return (1 if s0 > 0.0 else 0), ke, be, p[1] + be, ke
 
 
-@njit(cache=True)
+@borrowed
 def _tight(p, S, stack, Q, CF, ND, k_stop):
     """:func:`~semidamp.batch.tight.tight` from the loop state Q up to k_stop; returns ``sampled``."""
     r, ke, be, c, kk = region(p, Q[Q_S0])
@@ -126,7 +127,7 @@ def _tight(p, S, stack, Q, CF, ND, k_stop):
     return sampled
 
 
-@njit(cache=True)
+@borrowed
 def drive(p, S, stack, Q, CF, ND, lanes):
     """Run the loop of ``sim.sampled`` from the state Q until the run ends (returns
     :data:`DONE`; then :func:`close`). With ``lanes`` > 0, the tight loop runs at most
@@ -160,7 +161,7 @@ def drive(p, S, stack, Q, CF, ND, lanes):
             Q[Q_PHASE] = _TOP
 
 
-@njit(cache=True)
+@borrowed
 def _period(p, S, stack, Q, CF, ND):
     """One period k of the general path (after the tight loop stopped there, when
     Q[Q_SAMPLED]): sub-steps, event location, resampling, divergence. True when the run
@@ -260,7 +261,7 @@ def _period(p, S, stack, Q, CF, ND):
     return fail != FAIL_NONE
 
 
-@njit(cache=True)
+@borrowed
 def close(p, S, stack, Q, CF, ND, out, status):
     """End a run that :func:`drive` returned DONE for: the last row (unless it failed),
     then the figures and status (:func:`finish`)."""
@@ -284,7 +285,7 @@ def _run(p, out, status):
     close(p, S, stack, Q, CF, ND, out, status)
 
 
-@njit(cache=True)
+@borrowed
 def count_event(events, stuck, max_events, te, tc):
     """One more event at te [s] after the step start tc [s]: (events, stuck, failure code)
     by the scalar loop's rules (``sim.max_events``; more than ``_CHATTER`` events in a row
@@ -296,7 +297,7 @@ def count_event(events, stuck, max_events, te, tc):
     return events, stuck, FAIL_CHATTER if stuck > _CHATTER else FAIL_NONE
 
 
-@njit(cache=True)
+@borrowed
 def finish(S, stack, out, status, fail, t_fail, events):
     """The figures into ``out`` and the run's status into ``status`` (:data:`ST_SIZE`
     values: success, failure code, its time [s], events, fallback flag); both kernels."""

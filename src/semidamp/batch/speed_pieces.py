@@ -15,9 +15,8 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from . import accum as A
+from ._jit import borrowed
 from .held import held_eval
 from .locate import locate_with, root_of
 from .motion import CONST, LAG, PIECE, RAMP, accel, advance
@@ -25,7 +24,7 @@ from .motion import CONST, LAG, PIECE, RAMP, accel, advance
 __all__ = ["CONST", "RAMP", "LAG", "advance", "accel", "pieces", "held_form", "node_table", "locate_piece", "energy"]
 
 
-@njit(cache=True)
+@borrowed
 def pieces(v, v_ref, lag, acc, dt):
     """``sim.velocity.velocity_pieces``: (n, kind₀, w₀, d₀, kind₁, w₁, d₁)."""
     n, k0, w0, d0 = 0, 0, 0.0, 0.0
@@ -44,7 +43,7 @@ def pieces(v, v_ref, lag, acc, dt):
     return n, k0, w0, d0, 0, 0.0, 0.0
 
 
-@njit(cache=True)
+@borrowed
 def locate_piece(s, kind, x0, v0, a0, x1, v1, a1, w, lag, ta, tb):
     """The crossing time [s] of x = 0 out of side s in the piece [ta, tb], or NaN: the
     rule of ``events.first_crossing_between`` (:func:`~semidamp.batch.locate.locate_with`)
@@ -53,7 +52,7 @@ def locate_piece(s, kind, x0, v0, a0, x1, v1, a1, w, lag, ta, tb):
     return locate_with(PIECE, (s, float(kind), x0, v0, w, lag, ta, 0.0), s, x0, v0, a0, x1, v1, a1, ta, tb)
 
 
-@njit(cache=True)
+@borrowed
 def held_form(kind, w, lag):
     """(M [kg], c [N·s/m], k [N/m], u [N]) of the held-input plant M ẍ + c ẋ + k x = u
     equal to a piece with w = v_r [m/s] or ±a [m/s²] and lag τ [s]."""
@@ -64,7 +63,7 @@ def held_form(kind, w, lag):
     return lag, 1.0, 0.0, w
 
 
-@njit(cache=True)
+@borrowed
 def node_table(kind, lag, h, out):
     """The rows (c0..c5) of ``held_coefficients`` of a piece at the 5 Gauss–Legendre
     nodes of a step h [s] (``accum.interval``'s table), in the piece's own closed form."""
@@ -79,7 +78,7 @@ def node_table(kind, lag, h, out):
             out[j, 3], out[j, 4], out[j, 5] = 0.0, 1.0, s
 
 
-@njit(cache=True)
+@borrowed
 def energy(S, M, c, k, ke, be, x0, v0, x1, v1, uh, fc, fc_right, dt, nodes):
     """∫|F_c ẋ| dt [J] over one interval of length dt [s] with F_c = ``fc`` [N] held while
     the robot moves as the held-input plant (M, c, k, uh) (``nodes``: its table for dt);

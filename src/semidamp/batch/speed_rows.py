@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from . import accum as A
+from ._jit import borrowed
 from .speed_pieces import LAG, energy, held_form, node_table
 
 __all__ = ["TIE", "row", "tie", "end_phase", "close", "open_row"]
@@ -22,7 +21,7 @@ __all__ = ["TIE", "row", "tie", "end_phase", "close", "open_row"]
 TIE = 1e-12
 
 
-@njit(cache=True)
+@borrowed
 def row(S, stack, t, x, v, ke, be, M, c, k, tr, xr, vr, uh):
     """``accum.row``; a row at the time of the previous row of the same contact phase
     (a segment that changes dynamics, a piece of zero length) is not a second grid
@@ -38,7 +37,7 @@ def row(S, stack, t, x, v, ke, be, M, c, k, tr, xr, vr, uh):
         tie(S, r0, rt0, S[A.PH_RMAX], S[A.PH_RMAX_T])
 
 
-@njit(cache=True)
+@borrowed
 def tie(S, a, ta, b, tb):
     """Flag two peaks of F at different times that tie to rounding (``peak_time_s``
     then hinges on the last bit of each refinement: the scalar path decides)."""
@@ -46,7 +45,7 @@ def tie(S, a, ta, b, tb):
         S[A.FALLBACK] = max(S[A.FALLBACK], 6.0)
 
 
-@njit(cache=True)
+@borrowed
 def end_phase(S):
     """Before ``accum`` closes a contact phase: does its best peak tie the run's so far?"""
     if S[A.PH_ON] == 1.0:
@@ -54,7 +53,7 @@ def end_phase(S):
         tie(S, S[A.PEAK], S[A.PEAK_T], best, t)
 
 
-@njit(cache=True)
+@borrowed
 def close(S, stack, R, t, x, v, v_row, fc, ke, be, nd_lag, nd_free, T, scratch):
     """A row at t [s] that ends the open interval (started at the row held in R:
     t, x, ẋ, kind, w, F_c, τ): its integrals and extrema up to (x [m], ẋ = v [m/s]), and
@@ -74,7 +73,7 @@ def close(S, stack, R, t, x, v, v_row, fc, ke, be, nd_lag, nd_free, T, scratch):
     row(S, stack, t, x, v_row, ke, be, M, c, k, rt, rx, rv, uh)
 
 
-@njit(cache=True)
+@borrowed
 def open_row(R, t, x, v, kind, w, fc):
     """Hold the first row of the next interval: t [s], x [m], ẋ [m/s], its piece (kind,
     w) and the command F_c [N] logged there."""

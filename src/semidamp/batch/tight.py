@@ -20,6 +20,7 @@ import math
 from numba import njit
 
 from . import accum as A
+from ._jit import borrowed
 from .tight_step import PLAIN, SPECIAL, context, load, nodes_of, plain, rare, store
 
 __all__ = ["law", "tight"]
@@ -49,7 +50,7 @@ def law(p, t, x, v, F):
     return acc + (-p[15]) * x + (-p[16]) * v + 0.0 * F
 
 
-@njit(cache=True)
+@borrowed
 def tight(p, S, stack, k, k_stop, T, x, v, u, has, rt, rx, rv, ru, ke, be, c, kk, cf, nd, h, s0, limit, M):
     """Periods k.. < k_stop of one region with one sub-step each (the tight path of
     ``sim.sampled._tight``): sample, accumulate, propagate exactly, and stop at the first

@@ -36,6 +36,7 @@ import math
 from numba import njit
 
 from . import accum as A
+from ._jit import borrowed
 from .held import held_eval
 from .locate import root_of
 
@@ -49,13 +50,13 @@ SPECIAL, PLAIN, EXCURSION, STACK = 0, 1, 2, 4
 _W0, _W1, _W2, _W3, _W4 = (float(w) for w in A.GL_WEIGHTS)
 
 
-@njit(cache=True)
+@borrowed
 def _turn(M, c, k, ke, be, x0, v0, u, dt):
     """x [m] where ẋ changes sign inside an interval of length dt [s] (accum's root)."""
     return held_eval(M, c, k, x0, v0, u, root_of(0, M, c, k, ke, be, x0, v0, u, 0.0, 0.0, dt))[0]
 
 
-@njit(cache=True)
+@borrowed
 def _peak(M, c, k, ke, be, x0, v0, u, dt):
     """(F [N], local time [s]) of the extremum of F inside an interval (accum's root)."""
     ts = root_of(1, M, c, k, ke, be, x0, v0, u, 0.0, 0.0, dt)
@@ -63,7 +64,7 @@ def _peak(M, c, k, ke, be, x0, v0, u, dt):
     return ke * xs + be * vs, ts
 
 
-@njit(cache=True)
+@borrowed
 def _stack_view(S, stack):
     """The open contact phase's stack as the plain path reads it: the top entry's gap,
     the bounds (lo, hi) within which a sample decides no undecided peak (every one has
@@ -80,7 +81,7 @@ def _stack_view(S, stack):
     return gap, lo, hi, undecided
 
 
-@njit(cache=True)
+@borrowed
 def load(S, stack):
     """The metric state a plain period reads and writes, from ``S`` and the open phase's
     stack, as one tuple of locals (then the gap and the bounds of :func:`_stack_view`,
@@ -94,7 +95,7 @@ def load(S, stack):
             S[A.FSCALE])
 
 
-@njit(cache=True)
+@borrowed
 def store(S, stack, st):
     """Write the state ``st`` of :func:`load` back into ``S`` and the open phase's stack."""
     (energy, sq, res_t, res_f, nrows, t_prev, f_prev, seg_prev, st_t, st_f, st_seg, st_pend, st_any, xmax,
@@ -112,7 +113,7 @@ def store(S, stack, st):
         stack[int(S[A.NSTACK]) - 1, _GAP] = gap
 
 
-@njit(cache=True)
+@borrowed
 def context(S):
     """What a plain period reads of ``S`` and does not change: F_d [N], the segment,
     settling on, in contact, the band [N] and ∫F_d² over a unit step's nodes (read again
@@ -124,7 +125,7 @@ def context(S):
     return fd, S[A.SEG], S[A.ST_ON] == 1.0, S[A.INCON] == 1.0, A._BAND * fd, sq_free
 
 
-@njit(cache=True)
+@borrowed
 def nodes_of(nd):
     """The 5 × 6 node table ``nd`` of a step as a flat tuple (row by row), for :func:`plain`."""
     return (nd[0, 0], nd[0, 1], nd[0, 2], nd[0, 3], nd[0, 4], nd[0, 5], nd[1, 0], nd[1, 1], nd[1, 2], nd[1, 3],
@@ -286,7 +287,7 @@ def plain(st, ctx, nd, h, M, c, kk, ke, be, has, rt, rx, rv, uh, fc, t, x, v, fc
                   im_l_t, im_r, im_r_t, xim, xim_l, gap, lo_b, hi_b, und, fscale)
 
 
-@njit(cache=True)
+@borrowed
 def rare(S, stack, st, ctx, code, t, f):
     """The rest of a plain period that :func:`plain` left to ``S`` (``code`` > :data:`PLAIN`,
     the row at t [s] with F = f [N]): the excursion flag, and accum's push of a grid peak, the
