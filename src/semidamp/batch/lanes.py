@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from . import accum as A
+from ._jit import borrowed
 from .sampled import (DONE, Q_H, Q_HAS, Q_K, Q_KSTOP, Q_M, Q_RT, Q_RU, Q_RV, Q_RX, Q_S0, Q_SIZE, Q_U, Q_V, Q_X,
                       close, drive, region, setup)
 
@@ -47,14 +48,14 @@ _DRAIN = LANES // 4
 _NF = _POLY // _B + _NPOLY
 
 
-@njit(cache=True)
+@borrowed
 def _approaching(p, S, Q):
     """Can the lanes take this run's next period? (free, before the first contact, one
     sub-step a period, p(t) of at most :data:`_NPOLY` terms)"""
     return Q[Q_S0] < 0.0 and S[A.ST_ON] == 0.0 and Q[Q_M] == 1.0 and p[17] <= _NPOLY
 
 
-@njit(cache=True)
+@borrowed
 def _put(F, j, p, S, Q, CF):
     """Lane j takes the run's state (``drive`` returned READY in its free region)."""
     F[_K + j], F[_X + j], F[_V + j], F[_U + j] = Q[Q_K], Q[Q_X], Q[Q_V], Q[Q_U]
@@ -74,7 +75,7 @@ def _put(F, j, p, S, Q, CF):
         F[_POLY + i * _B + j] = p[18 + i] if i < n else 0.0   # leading zeros: the same Horner sums
 
 
-@njit(cache=True)
+@borrowed
 def _take(F, j, S, Q):
     """Write lane j's values back into its run's state (``tight_step.store`` of a free period)."""
     Q[Q_K], Q[Q_X], Q[Q_V], Q[Q_U] = F[_K + j], F[_X + j], F[_V + j], F[_U + j]
@@ -148,7 +149,7 @@ def _pass(F):
             return taken
 
 
-@njit(cache=True)
+@borrowed
 def _follow(P, i, F, j, S, stack, Q, CF, ND, OUT, STATUS, periods):
     """Run row i on the per-run code, one period at a time for up to ``periods`` periods,
     until lane j can take its next period (returns True, the lane loaded), or else to

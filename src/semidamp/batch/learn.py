@@ -13,6 +13,7 @@ import math
 from numba import njit
 
 from ..estimation.base import HUGE, TINY, project_box
+from ._jit import borrowed
 
 __all__ = ["ls_update"]
 
@@ -21,7 +22,7 @@ __all__ = ["ls_update"]
 _project_box = njit(cache=True)(project_box)
 
 
-@njit(cache=True)
+@borrowed
 def ls_update(L, x, v, F, k, k_min):
     """One sample (x [m], ẋ [m/s], F [N]) of ``estimation.rls.LSEstimator.update`` on the
     sums and prior in L (Σx², Σxẋ, Σẋ², ΣFx, ΣFẋ, then P₀⁻¹ and P₀⁻¹ z₀), with its

@@ -22,6 +22,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ._jit import borrowed
+
 __all__ = ["unsupported", "row", "noise_table", "draws_needed", "measure", "new_state", "SN_SIZE"]
 
 #: Slots of a sensor row: ideal (1/0), then per channel (position, velocity, force) its
@@ -133,7 +135,7 @@ def new_state():
     return st
 
 
-@njit(cache=True)
+@borrowed
 def _read(q, c, t, value, Z, zi, st):
     """``Channel.read`` of channel c (0 position, 1 velocity, 2 force) at time t [s] of the
     true ``value``: (the measurement, the next index into the draws Z)."""
@@ -159,7 +161,7 @@ def _read(q, c, t, value, Z, zi, st):
     return u, zi
 
 
-@njit(cache=True)
+@borrowed
 def measure(q, t, x, v, F, Z, zi, st):
     """``SensorSuite.read`` at time t [s] of the true x [m], ẋ [m/s] and F [N], for the
     sensor row q (:func:`row`): (x_m, ẋ_m, F_m, the next index into the draws Z)."""
