@@ -123,7 +123,7 @@ def throughput_rows():
     t0 = time.perf_counter()
     refs = [sd.contact_metrics(sd.simulate(s)) for s in scns]
     t_scalar = time.perf_counter() - t0
-    worst = _worst(OUT, refs, METRIC_KEYS + RESOLUTION_KEYS[1:])          # the order of accum.finish
+    worst = _worst(OUT, refs, METRIC_KEYS + RESOLUTION_KEYS[1:])          # the order of batch.figures.finish
     flagged = int((ST[:, 4] > 0).sum())
     n = _periods(scns)
     k_rate, r_rate, s_rate, p_rate = n / t_kernel, n / t_run, n / t_scalar, n / t_serial

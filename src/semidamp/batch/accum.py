@@ -3,8 +3,9 @@
 The figures of :func:`semidamp.contact_metrics` on the rows and segments that the
 scalar sampled loop logs, without keeping them: the loop calls :func:`interval` for
 each pair of consecutive rows of a segment, then :func:`row` for the second row, and
-:func:`event` at each contact or release. Between rows the solution is the held-input
-closed form, on which extrema, the settling crossing and the integrals are refined as
+:func:`event` at each contact or release (:func:`~semidamp.batch.figures.finish` writes
+the figures at the end). Between rows the solution is the held-input closed form, on
+which extrema, the settling crossing and the integrals are refined as
 the dense refiner does on its series: Gauss–Legendre nodes for ∫(F − F_d)² dt, and
 ∫|F_c ẋ| dt = |F_c|·|Δx| on each side of a turning point. Grid peaks of F count only
 where their topographic prominence is >= ``PROMINENCE`` · scale (a stack per contact
@@ -30,7 +31,7 @@ from ._jit import borrowed
 from .held import held_coefficients, held_eval
 from .locate import root_of
 
-__all__ = ["new_state", "begin_segment", "interval", "row", "event", "finish", "N_SLOTS", "N_OUT", "STACK"]
+__all__ = ["new_state", "begin_segment", "interval", "row", "event", "N_SLOTS", "N_OUT", "STACK"]
 
 GL_NODES, GL_WEIGHTS = np.ascontiguousarray(NODES), np.ascontiguousarray(WEIGHTS)
 _PROM, _BAND = PROMINENCE, SETTLING_BAND
@@ -121,13 +122,21 @@ def interval(S, M, c, k, ke, be, t0, x0, v0, t1, x1, v1, u, u_right, nodes, hn):
     a0 = (u - c * v0 - k * x0) / M
     a1 = (u - c * v1 - k * x1) / M
     table = nodes.shape[0] == 5 and abs(dt - hn) <= 1e-9 * hn
+    if not table and (u != 0.0 or (S[ST_ON] == 1.0 and not (ke == 0.0 and be == 0.0))):
+        # the coefficient rows at the 5 nodes of this shorter interval, once for both integrals
+        Q = (held_coefficients(M, c, k, GL_NODES[0] * dt), held_coefficients(M, c, k, GL_NODES[1] * dt),
+             held_coefficients(M, c, k, GL_NODES[2] * dt), held_coefficients(M, c, k, GL_NODES[3] * dt),
+             held_coefficients(M, c, k, GL_NODES[4] * dt))
+    else:
+        z = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        Q = (z, z, z, z, z)                          # (not read)
     if u != 0.0:                                     # ∫|F_c ẋ| dt, split as the dense refiner splits
         gl, lo, hi, turn = 0.0, min(u * v0, u_right * v1), max(u * v0, u_right * v1), False
         for j in range(5):
             if table:
                 vj = nodes[j, 3] * x0 + nodes[j, 4] * v0 + nodes[j, 5] * u
             else:
-                q0, q1, q2, q3, q4, q5 = held_coefficients(M, c, k, GL_NODES[j] * dt)
+                q0, q1, q2, q3, q4, q5 = Q[j]
                 vj = q3 * x0 + q4 * v0 + q5 * u
             pj = u * vj
             gl += GL_WEIGHTS[j] * abs(pj)
@@ -155,7 +164,7 @@ def interval(S, M, c, k, ke, be, t0, x0, v0, t1, x1, v1, u, u_right, nodes, hn):
                     xj = nodes[j, 0] * x0 + nodes[j, 1] * v0 + nodes[j, 2] * u
                     vj = nodes[j, 3] * x0 + nodes[j, 4] * v0 + nodes[j, 5] * u
                 else:
-                    q0, q1, q2, q3, q4, q5 = held_coefficients(M, c, k, GL_NODES[j] * dt)
+                    q0, q1, q2, q3, q4, q5 = Q[j]
                     xj = q0 * x0 + q1 * v0 + q2 * u
                     vj = q3 * x0 + q4 * v0 + q5 * u
                 e = ke * xj + be * vj - fd
@@ -362,47 +371,5 @@ def _sample(S, stack, y, thr):
                 S[POST] = max(S[POST], R)
 
 
-#: Order of the figures :func:`finish` writes: ``METRIC_KEYS`` then ``resolution_s``,
-#: ``force_resolution_N``.
-(O_FC, O_VFC, O_PEAK, O_POST, O_XMAX, O_OVER, O_SETTLE, O_LOSSES, O_AIR, O_FINAL, O_RMS, O_ENERGY, O_PEAK_T,
- O_SETTLED, O_REL, O_LAST, O_RES_T, O_RES_F) = range(18)
+#: The number of figures a run writes (:func:`semidamp.batch.figures.finish`, its order).
 N_OUT = 18
-
-
-@borrowed
-def finish(S, stack, out):
-    """Close the run and write its figures into ``out`` (``N_OUT`` values, NaN for None)."""
-    if S[PH_ON] == 1.0:
-        _end_phase(S, stack)
-    nan = math.nan
-    for i in range(out.shape[0]):
-        out[i] = nan
-    fd, tfc, t_end = S[FD], S[TFC], S[T_END]
-    out[O_FINAL] = S[FINAL_F]
-    out[O_ENERGY] = S[ENERGY]
-    out[O_RES_T] = S[RES_T]
-    out[O_RES_F] = S[RES_F]
-    if not math.isnan(tfc):
-        out[O_FC], out[O_VFC] = tfc, S[VFC]
-        out[O_PEAK] = S[PEAK]
-        out[O_POST] = S[POST] if S[POST] > -math.inf else nan
-        out[O_XMAX] = S[XMAX]
-        out[O_OVER] = (S[PEAK] - fd) / fd * 100.0
-        out[O_LOSSES] = S[NREL]
-        air = S[AIR]
-        if not math.isnan(S[AIR_REL]):
-            air += t_end - S[AIR_REL]
-        out[O_AIR] = air
-        if t_end - tfc > 0.0:
-            out[O_RMS] = math.sqrt(max(S[SQ], 0.0) / (t_end - tfc))
-        out[O_PEAK_T] = S[PEAK_T]
-        settled = tfc if S[ST_ANY] == 0.0 else (nan if S[ST_PEND] == 1.0 else S[SETTLED])
-        out[O_SETTLED] = settled
-        out[O_SETTLE] = settled - tfc
-        out[O_REL] = S[FIRST_REL]
-        out[O_LAST] = (tfc if math.isnan(S[LAST_CON]) else S[LAST_CON]) if S[INCON] == 1.0 else nan
-    if S[CERT] < _PROM * S[FSCALE]:
-        S[FALLBACK] = max(S[FALLBACK], 5.0)
-    for i in range(out.shape[0]):
-        if not math.isfinite(out[i]):
-            out[i] = nan

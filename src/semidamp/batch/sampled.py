@@ -24,6 +24,7 @@ from numba import njit
 
 from . import accum as A
 from ._jit import borrowed
+from .figures import finish as write_figures
 from .held import held_coefficients
 from .locate import candidate, locate
 from .tight import law as _law
@@ -301,7 +302,7 @@ def count_event(events, stuck, max_events, te, tc):
 def finish(S, stack, out, status, fail, t_fail, events):
     """The figures into ``out`` and the run's status into ``status`` (:data:`ST_SIZE`
     values: success, failure code, its time [s], events, fallback flag); both kernels."""
-    A.finish(S, stack, out)
+    write_figures(S, stack, out)
     status[0] = 1.0 if fail == FAIL_NONE else 0.0
     status[1] = fail
     status[2] = t_fail
