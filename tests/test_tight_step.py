@@ -1,11 +1,14 @@
 """`batch.tight_step.plain` against `batch.accum`, slot for slot, on one contact phase.
 
 The oracle is the accumulator itself: each period of a held-input contact region is
-accumulated twice from the same state, once by ``accum.interval`` + ``accum.row`` and once
-by ``load`` → ``plain`` (→ ``rare``) → ``store`` as the kernels' tight loops run it (a
-special period goes to accum, as there). Every slot of the state and of the prominence
-stack must agree to the bit after every period. The force rises through F_d and on,
-so most periods raise the force scale of the prominence threshold: those are plain.
+accumulated twice, once by ``accum.interval`` + ``accum.row`` and once as the kernels'
+tight loops run it: the state loaded once into locals and carried from period to period
+by ``plain`` (with ``rare`` for what it leaves to the arrays), a special period stored,
+run by accum and loaded again. After every period the carried state, stored into a copy,
+must equal accum's in every slot of the state and of the prominence stack: to the bit,
+except accum's scratch slots and ∫|F_c ẋ| dt (see :func:`_differ`). The force rises
+through F_d and on, so most periods raise the force scale of the prominence threshold:
+those are plain.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ import numpy as np
 from semidamp.batch import accum as A
 from semidamp.batch.held import held_coefficients
 from semidamp.batch.sampled import _nodes
-from semidamp.batch.tight_step import PLAIN, SPECIAL, context, load, nodes_of, plain, rare, store
+from semidamp.batch.tight_step import PLAIN, SPECIAL, STACK, context, load, nodes_of, plain, rare, store
 
 M, C, KE, BE, FD, H = 10.0, 400.0, 2e4, 20.0, 20.0, 1e-3   # kg, N·s/m, N/m, N·s/m, N, s
 
@@ -60,27 +63,29 @@ def _phase(n=400, undecided_at=None):
     x, v = c00 * x + c01 * v + c02 * u, c10 * x + c11 * v + c12 * u
     codes, raised = [], []
     (SA, stA), (SB, stB) = states
+    st, ctx, ndt = load(SB, stB), context(SB), nodes_of(nd)
     for k in range(1, n):
         t, f, u = k * H, KE * x + BE * v, _command(k)
         A.interval(SA, M, C, KE, KE, BE, rt, rx, rv, t, x, v, ru, u, nd, H)
         A.row(SA, stA, t, x, f, M, C, KE, KE, BE, rt, rx, rv, ru)
         if k == undecided_at:                    # a peak of the stack left undecided (see the test)
             SB[A.UNDECIDED] = 1.0
-        scale = SB[A.FSCALE]
-        st, ctx = load(SB, stB), context(SB)
-        code, st = plain(st, ctx, nodes_of(nd), H, M, C, KE, KE, BE, True, rt, rx, rv, ru, ru, t, x, v, u, f)
+            st = load(SB, stB)
+        scale = st[-1]                           # the force scale the carried state holds
+        code, st = plain(st, ctx, ndt, H, M, C, KE, KE, BE, True, rt, rx, rv, ru, ru, t, x, v, u, f)
         if k == undecided_at:
             return codes + [code], raised + [abs(f) > scale]
-        if code == SPECIAL:
+        if code == SPECIAL:                      # as tight.tight: to S, accum, and back
             store(SB, stB, st)
             A.interval(SB, M, C, KE, KE, BE, rt, rx, rv, t, x, v, ru, u, nd, H)
             A.row(SB, stB, t, x, f, M, C, KE, KE, BE, rt, rx, rv, ru)
-        else:
-            if code > PLAIN:
-                st = rare(SB, stB, st, ctx, code, t, f)
-            store(SB, stB, st)
-        assert not _differ(SA, SB), f"period {k}, code {code}: slots differ {_differ(SA, SB)}"
-        assert not _differ(stA, stB), f"period {k}: the prominence stacks differ"
+            st, ctx = load(SB, stB), context(SB)
+        elif code > PLAIN:
+            st = rare(SB, stB, st, code, t, f)
+        SC, stC = SB.copy(), stB.copy()          # the carried state, stored into a copy
+        store(SC, stC, st)
+        assert not _differ(SA, SC), f"period {k}, code {code}: slots differ {_differ(SA, SC)}"
+        assert not _differ(stA, stC), f"period {k}: the prominence stacks differ"
         codes.append(code)
         raised.append(abs(f) > scale)
         rt, rx, rv, ru = t, x, v, u
@@ -94,7 +99,7 @@ def test_plain_matches_accum_slot_for_slot_and_a_new_force_scale_is_plain():
     assert raised.sum() >= 20                    # the run sets a new force scale many times
     assert (codes[raised] != SPECIAL).all()      # ... and each of those periods is plain
     assert (codes == SPECIAL).sum() < 0.1 * len(codes)
-    assert (codes > PLAIN).any()                 # grid peaks were pushed through rare
+    assert (codes[codes != SPECIAL] & STACK).any()    # grid peaks were pushed through rare
 
 
 def test_a_new_force_scale_with_an_undecided_peak_is_special():

@@ -226,7 +226,7 @@ def _run(p, out, status, Z):
                                          R[0], R[1], R[2], uh, R[5], tc, x, v_end, u, f)
                     if code > PLAIN:
                         r0, rt0 = S[A.PH_RMAX], S[A.PH_RMAX_T]
-                        st = rare(S, stack, st, ctx, code, tc, f)
+                        st = rare(S, stack, st, code, tc, f)
                         if S[A.PH_RMAX] != r0:
                             tie(S, r0, rt0, S[A.PH_RMAX], S[A.PH_RMAX_T])
                 if code == SPECIAL:

@@ -71,7 +71,7 @@ def tight(p, S, stack, k, k_stop, T, x, v, u, has, rt, rx, rv, ru, ke, be, c, kk
         u = law(p, t, x, v, f)
         code, st = plain(st, ctx, ndt, h, M, c, kk, ke, be, has, rt, rx, rv, ru, ru, t, x, v, u, f)
         if code > PLAIN:
-            st = rare(S, stack, st, ctx, code, t, f)
+            st = rare(S, stack, st, code, t, f)
         elif code == SPECIAL:            # the state to S, accum's two functions, and back
             store(S, stack, st)
             if has:

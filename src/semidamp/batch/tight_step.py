@@ -288,7 +288,7 @@ def plain(st, ctx, nd, h, M, c, kk, ke, be, has, rt, rx, rv, uh, fc, t, x, v, fc
 
 
 @borrowed
-def rare(S, stack, st, ctx, code, t, f):
+def rare(S, stack, st, code, t, f):
     """The rest of a plain period that :func:`plain` left to ``S`` (``code`` > :data:`PLAIN`,
     the row at t [s] with F = f [N]): the excursion flag, and accum's push of a grid peak, the
     plateau, the gap and accum's sample, on the state they read (written first); returns the state."""
