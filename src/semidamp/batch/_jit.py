@@ -5,7 +5,7 @@ the arrays its caller passes (it allocates none and returns none). It is compile
 numba's reference-counting runtime (the ``_nrt`` option): the caller owns every array for
 the whole call, so the atomic NRT_incref / NRT_decref pair numba otherwise puts around each
 array argument of each call protects nothing. Those pairs were 18-28 % of the kernels' time
-on event-heavy runs (``perf``); without them the bouncing 1 kHz set of ``bench_sweep`` runs
+on runs with many events or special periods (``perf``); without them the bouncing 1 kHz set of ``bench_sweep`` runs
 in 0.85x the time, every figure the same to the bit.
 
 The rule for a borrowed function: it allocates no array, returns none (alone or in a

@@ -18,7 +18,7 @@ __all__ = ["finish"]
 #: Order of the figures :func:`finish` writes: ``METRIC_KEYS`` then ``resolution_s``,
 #: ``force_resolution_N``.
 (O_FC, O_VFC, O_PEAK, O_POST, O_XMAX, O_OVER, O_SETTLE, O_LOSSES, O_AIR, O_FINAL, O_RMS, O_ENERGY, O_PEAK_T,
- O_SETTLED, O_REL, O_LAST, O_RES_T, O_RES_F) = range(18)
+ O_SETTLED, O_REL, O_LAST, O_RES_T, O_RES_F) = range(A.N_OUT)
 
 
 @borrowed
