@@ -13,7 +13,7 @@ import subprocess
 import sys
 import time
 
-__all__ = ["best_of", "per_unit", "fresh_python", "print_table", "sig"]
+__all__ = ["best_of", "per_unit", "fresh_python", "peak_rss", "print_table", "sig"]
 
 
 def best_of(fn, repeat: int) -> tuple[float, object]:
@@ -24,6 +24,27 @@ def best_of(fn, repeat: int) -> tuple[float, object]:
         out = fn()
         best = min(best, time.perf_counter() - t0)
     return best, out
+
+
+def peak_rss() -> int:
+    """Peak resident set size of this process [bytes], for a fresh interpreter's memory figures.
+
+    On Linux it is ``VmHWM`` of ``/proc/self/status``, the high-water mark of this process's
+    own memory map. ``getrusage(RUSAGE_SELF).ru_maxrss`` is not that: Linux carries the
+    parent's high-water mark into a child across fork (or vfork) + exec, so a fresh
+    interpreter started by a benchmark that has compiled the kernels (~400 MiB) reports the
+    parent's peak until it exceeds it. Elsewhere it falls back to ``ru_maxrss``.
+    """
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    import resource
+    scale = 1 if sys.platform == "darwin" else 1024          # bytes on macOS, KiB elsewhere
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * scale
 
 
 def per_unit(run, small: int, large: int, repeat: int) -> tuple[float, object]:

@@ -7,7 +7,7 @@
   ``import semidamp`` pulls in (``scipy.signal``, ``scipy.optimize``,
   ``scipy.integrate``, ``matplotlib``, …), read from ``sys.modules``.
 - **Peak memory**: in a fresh interpreter, the peak resident set size
-  (``resource.getrusage(RUSAGE_SELF).ru_maxrss``) of a 150 s run of ``paper-fig4`` at
+  (:func:`~benchmarks._common.peak_rss`: ``VmHWM``) of a 150 s run of ``paper-fig4`` at
   T = 1e-4 s (1.5 million periods); the peer is the size of what the run returns,
   the total ``nbytes`` of every array the :class:`~semidamp.SimResult` holds (t, x,
   xdot, force, command, mode, in_contact, damping, k_hat, b_hat, x_fd, the estimator
@@ -40,16 +40,17 @@ print(json.dumps({{"seconds": seconds, "heavy": [m for m in {heavy!r} if m in sy
 """
 
 _MEMORY = """
-import json, resource, time
+import json, time
 import semidamp as sd
+from benchmarks._common import peak_rss
 from benchmarks.bench_startup import held_nbytes
-base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+base = peak_rss()
 scn = sd.load_scenario("paper-fig4", {run!r})
 t0 = time.perf_counter()
 res = sd.simulate(scn)
 seconds = time.perf_counter() - t0
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(json.dumps({{"base": base * 1024, "peak": peak * 1024, "held": held_nbytes(res), "rows": len(res.t),
+peak = peak_rss()
+print(json.dumps({{"base": base, "peak": peak, "held": held_nbytes(res), "rows": len(res.t),
                   "segments": len(res.segments), "seconds": seconds, "ok": res.success}}))
 """
 

@@ -35,15 +35,16 @@ CHUNK = 20_000
 N_WORKERS = 200_000    # scenarios of the 1-vs-2-worker comparison
 
 _MEMORY = """
-import json, resource, time
+import json, time
 import numpy as np
+from benchmarks._common import peak_rss
 from benchmarks.bench_sweep import kilohertz_params
 from semidamp.batch.sampled import ST_SIZE
 from semidamp.batch.lanes import run_lanes
 from semidamp.batch.accum import N_OUT
 n, chunk = {n}, {chunk}
 run_lanes(kilohertz_params(2), np.empty((2, N_OUT)), np.empty((2, ST_SIZE)))   # load the compiled kernel
-base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+base = peak_rss()
 t0 = time.perf_counter()
 peaks = np.empty(n)
 for a in range(0, n, chunk):
@@ -52,7 +53,7 @@ for a in range(0, n, chunk):
     run_lanes(P, OUT, ST)
     peaks[a:a + len(P)] = OUT[:, 2]
 seconds = time.perf_counter() - t0
-print(json.dumps({{"base": base * 1024, "peak": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
+print(json.dumps({{"base": base, "peak": peak_rss(),
                   "seconds": seconds, "periods": n * 1000, "finite": int(np.isfinite(peaks).sum())}}))
 """
 
