@@ -173,7 +173,9 @@ def plain(st, ctx, nd, h, M, c, kk, ke, be, has, rt, rx, rv, uh, fc, t, x, v, fc
     if not has or nrows == 0.0 or abs(dt - h) > 1e-9 * h or (incon and ph_row < 2.0):
         return SPECIAL, st
     if abs(f) > fscale and und != 0.0:
-        return SPECIAL, st                         # a new scale moves the bounds of an undecided peak
+        # a new scale widens an undecided peak's bounds (lo = P - thr); the old, narrower ones
+        # would still be safe, but accum's row decides these rare periods itself
+        return SPECIAL, st
     fe = ke * x + be * v                           # F at the end of the interval (a left limit if it jumps)
     if incon and st_on and A.jumps(fe, f) and A.band_left(fe, f, fd):
         return SPECIAL, st                         # F jumps into the settling band here: accum's row
