@@ -134,3 +134,35 @@ def test_the_verdict_is_the_summary_of_stability(name, overrides):
         _, Phi = mode_matrices(scn, m["mode"] == "contact", m["b_v"] or 0.0)
         own = np.linalg.eigvals(Phi)
         assert [[float(z.real), float(z.imag)] for z in own.astype(complex)] == m["eigenvalues"]
+
+
+def test_the_contact_modes_built_as_one_stack_equal_each_mode_alone():
+    """``stability`` builds the contact modes at every frozen b_v in one stacked pass
+    (``speed_matrix``/``sampled_matrix`` with ``bv=``); each matrix of the stack equals the
+    one ``mode_matrices`` builds alone, bit for bit, over every built-in scenario and random
+    variants of k_e, b_e, λ, the robot's delay and lag, and the controller kind."""
+    import importlib
+    stab = importlib.import_module("semidamp.analysis.stability")
+    rng = np.random.default_rng(7)
+    kinds = ("paper", "fixed-damping", "admittance", "impedance-tracking", "slow-approach")
+    checked = 0
+    for name, _ in sd.list_scenarios():
+        base = sd.load_scenario(name)
+        for r in range(6):
+            over = {} if r == 0 else {"environment__stiffness": float(10 ** rng.uniform(2, 6)),
+                                      "environment__damping": float(rng.uniform(0, 50)),
+                                      "controller__lam": float(10 ** rng.uniform(3, 7)),
+                                      "controller__kind": kinds[r % len(kinds)]}
+            if r % 2 and base.actuator.mode == "velocity":
+                over.update(actuator__delay=int(rng.integers(1, 4)), actuator__lag=float(rng.uniform(0, 0.05)))
+            scn = stab._with(base, **over)
+            loop = stab._Loop(scn)
+            lo, hi = loop.bv_range
+            bvs = np.linspace(lo, hi, stab.BV_POINTS) if hi > lo else np.array([lo])
+            _, stack = stab._matrix(scn, True, bvs, loop)
+            assert stack.shape[0] == len(bvs)
+            for bv, m in zip(bvs, stack):
+                _, alone = mode_matrices(scn, True, float(bv))
+                assert alone.shape == m.shape and np.array_equal(alone, m), (name, over, bv)
+                checked += 1
+    assert checked > 700            # 764 matrices with this seed

@@ -159,3 +159,42 @@ def test_batch_backend_rows_match_the_scalar_rows():
             np.testing.assert_allclose(a[col], b[col], rtol=1e-9, atol=0, equal_nan=True, err_msg=col)
         else:
             assert (a[col] == b[col]).all(), col
+
+
+@pytest.mark.parametrize("name, vary", [
+    ("paper-fig4", {"environment.stiffness": "log:1e3:3e5", "plant.mass": "0.5:20", "sim.max_events": "100:5000",
+                    "controller.lam": "log:1e2:1e7"}),
+    ("ur10-plate-semiactive", {"environment.damping": "0:40", "actuator.delay": "0:4", "plant.mass": "5:50"}),
+])
+def test_the_point_builder_equals_building_each_point_from_its_tables(name, vary):
+    """A sweep builds its points by replacing the varied sections of one validated base
+    (``point_builder``); each equals ``scenario_from_dict`` of the changed tables: integer
+    keys, a plant mass the controller's follows (paper-fig4) or not (the UR10's own
+    admittance mass), and a point outside the valid values fails with the same message."""
+    from semidamp.params import ParameterError
+    from semidamp.scenarios import scenario_from_dict
+    from semidamp.sweeps.run import point_builder, prepare
+    from semidamp.sweeps.space import is_integer_key
+    data, follows, keys, points = prepare(name, vary=vary, samples=40, seed=3)
+    assert follows == (name == "paper-fig4")
+    build = point_builder(data, follows, keys)
+
+    def tables(values):
+        d = {s: dict(t) for s, t in data.items()}
+        for key, value in zip(keys, values):
+            section, _, field = key.partition(".")
+            d[section][field] = int(value) if is_integer_key(key) else float(value)
+        if follows:
+            d["controller"]["mass"] = None
+        return d
+    for values in points:
+        got = build(values)
+        assert got == scenario_from_dict(tables(values))
+        assert (got.controller.mass == got.plant.mass) == follows
+    bad = np.array(points[0], dtype=float)
+    bad[keys.index("plant.mass")] = -1.0
+    with pytest.raises(ParameterError) as want:
+        scenario_from_dict(tables(bad))
+    with pytest.raises(ParameterError) as got:
+        build(bad)
+    assert str(got.value) == str(want.value) and "plant.mass" in str(got.value)

@@ -48,9 +48,15 @@ def shift_polynomial(coefficients, t0: float) -> np.ndarray:
     return np.array([sum(math.comb(i, j) * c[i] * t0 ** (i - j) for i in range(j, n)) for j in range(n)])
 
 
-def _law_rows(law: Law) -> np.ndarray:
-    """D (1 × 3) over y = [x, ẋ, F], with b_v frozen at b_v0."""
-    return np.array([[law.kx, law.kv - law.bv0, law.kF]])
+def _law_rows(law: Law, bv=None) -> np.ndarray:
+    """D (1 × 3) over y = [x, ẋ, F], with b_v frozen at b_v0; or, given frozen values
+    ``bv`` [N·s/m] (n,), their stack (n, 1, 3), each row as ``law`` with b_v0 = bv[i]."""
+    if bv is None:
+        return np.array([[law.kx, law.kv - law.bv0, law.kF]])
+    bv = np.asarray(bv, dtype=float).reshape(-1)
+    D = np.empty((bv.size, 1, 3))
+    D[:, 0, 0], D[:, 0, 1], D[:, 0, 2] = law.kx, law.kv - bv, law.kF
+    return D
 
 
 def continuous_matrix(plant, law: Law, ke: float, be: float, t0: float) -> np.ndarray:
@@ -140,21 +146,27 @@ def discrete_closed_loop(Phi: np.ndarray, Gamma: np.ndarray, Cy: np.ndarray, D: 
     state : (A, B, C) or None
         The controller's discrete state, if any.
 
+    Any argument may be a stack (leading axes, NumPy broadcasting): each matrix of the
+    result is then computed by the same products as alone (``np.matmul`` runs its one
+    kernel per matrix of a stack).
+
     Returns
     -------
     ndarray
-        The closed-loop matrix on [s, ξ].
+        The closed-loop matrix on [s, ξ] (a stack of them, for stacked arguments).
     """
     top = Phi + Gamma @ D @ Cy
     if state is None:
         return top
     Ax, Bx, Cx = state
     n_s, n_x = Phi.shape[0], Ax.shape[0]
-    out = np.zeros((n_s + n_x, n_s + n_x))
-    out[:n_s, :n_s] = top
-    out[:n_s, n_s:] = Gamma @ Cx
-    out[n_s:, :n_s] = Bx @ Cy
-    out[n_s:, n_s:] = Ax
+    low = Bx @ Cy
+    stack = np.broadcast_shapes(top.shape[:-2], low.shape[:-2], np.shape(Cx)[:-2], np.shape(Ax)[:-2])
+    out = np.zeros(stack + (n_s + n_x, n_s + n_x))
+    out[..., :n_s, :n_s] = top
+    out[..., :n_s, n_s:] = Gamma @ Cx
+    out[..., n_s:, :n_s] = low
+    out[..., n_s:, n_s:] = Ax
     return out
 
 
@@ -169,7 +181,7 @@ def _discrete_state(law: Law, T: float):
     return Ax, Bx, Cx
 
 
-def sampled_matrix(plant, law: Law, ke: float, be: float, T: float) -> np.ndarray:
+def sampled_matrix(plant, law: Law, ke: float, be: float, T: float, bv=None) -> np.ndarray:
     """Closed-loop matrix of the sampled force loop over one period (zero-order hold of
     F_c; b_v frozen at b_v0) on [x, ẋ, ξ].
 
@@ -182,10 +194,13 @@ def sampled_matrix(plant, law: Law, ke: float, be: float, T: float) -> np.ndarra
         Contact stiffness [N/m] and damping [N·s/m] of the region.
     T : float
         Control period [s].
+    bv : array_like, optional
+        Frozen virtual damping values [N·s/m]: the stack (n, ·, ·) of the matrices with
+        b_v0 = bv[i], each equal to the matrix of ``law`` with that b_v0.
     """
     from scipy.linalg import expm  # imported where used: import semidamp stays light
     E = expm(plant.held_input_matrix(ke, be) * T)
-    return discrete_closed_loop(E[:2, :2], E[:2, 2:], measurement_matrix(ke, be), _law_rows(law),
+    return discrete_closed_loop(E[:2, :2], E[:2, 2:], measurement_matrix(ke, be), _law_rows(law, bv),
                                 _discrete_state(law, T))
 
 
@@ -212,7 +227,8 @@ def delay_line(A, B, C, D, d: int):
     Parameters
     ----------
     A, B, C, D : ndarray
-        The system (C and D have one row).
+        The system (C and D have one row); B and D may be stacks (n, ·, ·) of inputs
+        for one A and C.
     d : int
         Delay [samples], >= 0.
 
@@ -223,19 +239,19 @@ def delay_line(A, B, C, D, d: int):
     """
     if d == 0:
         return A, B, C, D
-    n, m = A.shape[0], B.shape[1]
+    n, m = A.shape[0], B.shape[-1]
     A2 = np.zeros((n + d, n + d))
-    B2 = np.zeros((n + d, m))
-    A2[:n, :n], B2[:n] = A, B
-    A2[n, :n], B2[n] = C[0], D[0]             # q₁ ← output
+    B2 = np.zeros(np.broadcast_shapes(B.shape[:-2], D.shape[:-2]) + (n + d, m))
+    A2[:n, :n], B2[..., :n, :] = A, B
+    A2[n, :n], B2[..., n, :] = C[0], D[..., 0, :]   # q₁ ← output
     for i in range(1, d):
         A2[n + i, n + i - 1] = 1.0            # q_{i+1} ← q_i
     C2 = np.zeros((1, n + d))
     C2[0, n + d - 1] = 1.0                    # the oldest
-    return A2, B2, C2, np.zeros((1, m))
+    return A2, B2, C2, np.zeros(D.shape[:-2] + (1, m))
 
 
-def speed_matrix(speed, law: Law, ke: float, be: float, lag: float, delay: int = 0) -> np.ndarray:
+def speed_matrix(speed, law: Law, ke: float, be: float, lag: float, delay: int = 0, bv=None) -> np.ndarray:
     """Closed-loop matrix of the speed-mode loop (section 5.2) over one period, on
     [x, ẋ, speed-mode state, ξ, q₁…q_d] (saturation and acceleration limits left out).
 
@@ -251,8 +267,11 @@ def speed_matrix(speed, law: Law, ke: float, be: float, lag: float, delay: int =
         The robot's velocity lag τ [s].
     delay : int
         The robot's command delay [periods].
+    bv : array_like, optional
+        Frozen virtual damping values [N·s/m]: the stack (n, ·, ·) of the matrices with
+        b_v0 = bv[i], each equal to the matrix of ``law`` with that b_v0.
     """
     T = speed.period
     Phi, Gamma = velocity_plant(lag, T)
-    A, B, C, D = delay_line(*speed.linear(_law_rows(law), _discrete_state(law, T)), delay)
+    A, B, C, D = delay_line(*speed.linear(_law_rows(law, bv), _discrete_state(law, T)), delay)
     return discrete_closed_loop(Phi, Gamma, measurement_matrix(ke, be), D, (A, B, C))

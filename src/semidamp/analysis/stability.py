@@ -44,9 +44,10 @@ BV_POINTS = 21
 KE_SCAN = np.logspace(0, 7, 57)
 
 
-def _region_law(controller, x: float) -> Law:
-    """The law of the region a controller is in at rest at position x [m]."""
-    if not isinstance(controller, PiecewiseAffine):
+def _region_law(controller, x: float, checked: bool = False) -> Law:
+    """The law of the region a controller is in at rest at position x [m] (``checked``:
+    the caller has already checked that the controller describes its law)."""
+    if not checked and not isinstance(controller, PiecewiseAffine):
         raise TypeError(f"{type(controller).__name__} does not describe its law (guards(), law()): "
                         "its stability cannot be analysed")
     return controller.law(tuple(g.sign(x, 0.0) for g in controller.guards()))
@@ -78,10 +79,10 @@ def mode_laws(scn, controller=None) -> tuple[Law, Law, tuple[float, float]]:
         constant.
     """
     ctrl = _controller(scn, controller)
-    free = _region_law(ctrl, -scn.x_fd)
-    touch = _region_law(ctrl, 0.0)
+    free = _region_law(ctrl, -scn.x_fd)                    # (the one isinstance check: a Protocol's is slow)
+    touch = _region_law(ctrl, 0.0, True)
     xs = [scn.x_fd * f for f in (0.0, 0.25, 0.5, 0.75, 1.0)]
-    bvs = [float(_region_law(ctrl, x).damping(x)) for x in xs]
+    bvs = [float(_region_law(ctrl, x, True).damping(x)) for x in xs]
     return free, touch, (min(bvs), max(bvs))
 
 
@@ -107,28 +108,34 @@ class _Loop:
     the plant, and in speed mode the :class:`~semidamp.control.speed.SpeedMode`."""
 
     def __init__(self, scn, controller=None) -> None:
-        self.free, self.touch, self.bv_range = mode_laws(scn, controller)
+        ctrl = _controller(scn, controller)            # built once, read by every mode
+        self.free, self.touch, self.bv_range = mode_laws(scn, ctrl)
         self.plant = make_plant(scn.plant)
         self.speed = None
         if scn.actuator.mode == "velocity":
-            self.speed = (controller if isinstance(controller, SpeedMode)
-                          else make_speed_mode(scn, _controller(scn, controller)))
+            self.speed = controller if isinstance(controller, SpeedMode) else make_speed_mode(scn, ctrl)
 
 
-def _matrix(scn, contact: bool, bv: float, loop: _Loop) -> tuple[str, np.ndarray]:
-    """:func:`mode_matrices` on the shared pieces of ``loop``."""
+def _matrix(scn, contact: bool, bv, loop: _Loop) -> tuple[str, np.ndarray]:
+    """:func:`mode_matrices` on the shared pieces of ``loop``; for the contact mode, ``bv``
+    may be an array of frozen values [N·s/m]: then the stack of their matrices, each
+    equal to its own (the sampled and speed-mode builders stack them in one pass)."""
     e, act = scn.environment, scn.actuator
     T = scn.controller.period
     free, touch = loop.free, loop.touch
-    law = touch._replace(bv0=float(bv), bv1=0.0, xc=0.0) if contact else free
+    many = contact and isinstance(bv, np.ndarray)
+    if many and act.mode != "velocity" and T == 0:    # continuous: one matrix at a time
+        return "continuous", np.stack([_matrix(scn, True, float(b), loop)[1] for b in bv])
+    law = touch._replace(bv0=0.0 if many else float(bv), bv1=0.0, xc=0.0) if contact else free
+    rows = bv if many else None
     ke, be = (e.stiffness, e.damping) if contact else (0.0, 0.0)
     plant = loop.plant
     if act.mode == "velocity":
-        return "discrete", speed_matrix(loop.speed, law, ke, be, act.lag, act.delay)
+        return "discrete", speed_matrix(loop.speed, law, ke, be, act.lag, act.delay, bv=rows)
     if T == 0:
         n = 2 + (0 if law.state is None else law.state.size)
         return "continuous", continuous_matrix(plant, law, ke, be, 0.0)[:n, :n]
-    return "discrete", sampled_matrix(plant, law, ke, be, T)
+    return "discrete", sampled_matrix(plant, law, ke, be, T, bv=rows)
 
 
 def _assess(kind: str, eig: np.ndarray) -> dict[str, Any]:
@@ -226,10 +233,10 @@ def _modes(scenario, controller) -> tuple[str, np.ndarray, Any]:
     lo, hi = loop.bv_range
     bvs = np.linspace(lo, hi, BV_POINTS) if hi > lo else np.array([lo])
     kind, Phi = _matrix(scenario, False, 0.0, loop)
-    mats = [Phi] + [_matrix(scenario, True, float(bv), loop)[1] for bv in bvs]
-    if all(m.shape == Phi.shape for m in mats):   # one LAPACK call for the stack (the same geev per matrix)
-        return kind, bvs, np.linalg.eigvals(np.stack(mats))
-    return kind, bvs, [np.linalg.eigvals(m) for m in mats]
+    contact = _matrix(scenario, True, bvs, loop)[1]          # every b_v at once
+    if contact.shape[1:] == Phi.shape:            # one LAPACK call for the stack (the same geev per matrix)
+        return kind, bvs, np.linalg.eigvals(np.concatenate([Phi[None], contact]))
+    return kind, bvs, [np.linalg.eigvals(Phi)] + list(np.linalg.eigvals(contact))
 
 
 def _with(scenario, **overrides):

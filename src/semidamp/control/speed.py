@@ -73,7 +73,7 @@ class SpeedMode:
         self._gain = self.period / self.mass
         self.v_cmd = 0.0
         self.reset()
-        self._kernel = self.kernel()
+        self._kernel = None         # built by the first step(): the stability analysis never steps
 
     def reset(self, velocity: float = 0.0) -> None:
         """Start with v_cmd = ``velocity`` [m/s] (the robot's current speed); resets the
@@ -141,6 +141,8 @@ class SpeedMode:
         (policy: stop), before the integrator state changes."""
         check_finite(t, measurement)
         v_before = self.v_cmd
+        if self._kernel is None:
+            self._kernel = self.kernel()
         try:
             return check_command(Command(*self._kernel(t, measurement[0], measurement[1], measurement[2])))
         except NonFiniteError:
@@ -157,8 +159,9 @@ class SpeedMode:
 
         Parameters
         ----------
-        D : ndarray, shape (1, 3)
-            The force law's static rows over y = [x, ẋ, F] (F_c = D y + C_i ξ_i + …).
+        D : ndarray, shape (1, 3) or (n, 1, 3)
+            The force law's static rows over y = [x, ẋ, F] (F_c = D y + C_i ξ_i + …),
+            or a stack of them: B and D_v are then stacks too (A and C are shared).
         inner_state : (A_i, B_i, C_i) or None
             The force law's own discrete state, if any.
 
@@ -175,11 +178,11 @@ class SpeedMode:
         C = np.zeros((1, n))                  # v_cmd,k = c + Dv y + g C_i ξ_i
         C[0, 0] = 1.0
         A = np.zeros((n, n))
-        B = np.zeros((n, 3))
+        B = np.zeros(Dv.shape[:-2] + (n, 3))
         if n_i:
             Ai, Bi, Ci = inner_state
             C[0, 1:] = g * np.asarray(Ci).reshape(-1)
             A[1:, 1:] = Ai
-            B[1:] = Bi
-        A[0], B[0] = C[0], Dv[0]              # c_{k+1} = v_cmd,k
+            B[..., 1:, :] = Bi
+        A[0], B[..., 0, :] = C[0], Dv[..., 0, :]   # c_{k+1} = v_cmd,k
         return A, B, C, Dv

@@ -20,7 +20,7 @@ from ..params import ParameterError, Scenario
 from .space import Range, check_seed, grid_points, make_axis, make_range, sample_points
 from .table import COLUMNS, empty_columns, frame, store_row
 
-__all__ = ["sweep", "run_points", "prepare", "CHUNK"]
+__all__ = ["sweep", "run_points", "prepare", "point_scenario", "point_builder", "CHUNK"]
 
 #: Largest number of points per task.
 CHUNK = 20000
@@ -65,15 +65,45 @@ def point_scenario(data: dict, follows: bool, keys: Sequence[str], values) -> Sc
     values : sequence of float
         Their values at the point.
     """
+    return point_builder(data, follows, keys)(values)
+
+
+def point_builder(data: dict, follows: bool, keys: Sequence[str]):
+    """``values -> Scenario``: :func:`point_scenario` for many points of one box.
+
+    The base scenario is built and validated once; a point replaces the sections its
+    keys name (``dataclasses.replace``, which validates each such section again, then
+    the scenario's cross-section checks), so it equals ``scenario_from_dict`` of the
+    changed tables, in a fraction of the time.
+
+    Parameters
+    ----------
+    data, follows, keys
+        As in :func:`point_scenario`.
+
+    Returns
+    -------
+    callable
+        ``build(values) -> Scenario``; raises :class:`~semidamp.params.ParameterError`
+        for a point outside a section's valid values.
+    """
+    from dataclasses import replace
+
     from ..scenarios import scenario_from_dict
     from .space import is_integer_key
-    d = {s: dict(t) for s, t in data.items()}
-    for key, value in zip(keys, values):
-        section, _, name = key.partition(".")
-        d[section][name] = int(value) if is_integer_key(key) else float(value)
-    if follows and "plant.mass" in keys and "controller.mass" not in keys:
-        d["controller"]["mass"] = None
-    return scenario_from_dict(d)
+    base = scenario_from_dict(data)
+    plan = [(key.partition(".")[0], key.partition(".")[2], int if is_integer_key(key) else float) for key in keys]
+    free_mass = follows and "plant.mass" in keys and "controller.mass" not in keys
+    sections = list(dict.fromkeys([sec for sec, _, _ in plan] + (["controller"] if free_mass else [])))
+
+    def build(values) -> Scenario:
+        changes: dict[str, dict[str, Any]] = {sec: {} for sec in sections}
+        for (sec, name, kind), value in zip(plan, values):
+            changes[sec][name] = kind(value)
+        if free_mass:
+            changes["controller"]["mass"] = None      # resolved to plant.mass by Scenario
+        return replace(base, **{sec: replace(getattr(base, sec), **ch) for sec, ch in changes.items()})
+    return build
 
 
 def run_points(data: dict, follows: bool, keys: Sequence[str], values: np.ndarray,
@@ -102,9 +132,10 @@ def run_points(data: dict, follows: bool, keys: Sequence[str], values: np.ndarra
     n = len(values)
     cols = empty_columns(n)
     scns = []
+    build = point_builder(data, follows, keys)
     for i in range(n):
         try:
-            scns.append((i, point_scenario(data, follows, keys, values[i])))
+            scns.append((i, build(values[i])))
         except Exception as exc:  # noqa: BLE001 - one bad point must not end a sweep of thousands
             store_row(cols, i, None, False, f"{type(exc).__name__}: {exc}", None, None)
     for (i, scn), (metrics, success, message) in zip(scns, _simulate([s for _, s in scns], backend)):

@@ -97,12 +97,13 @@ def evaluate_points(data: dict, follows: bool, keys, values: np.ndarray, backend
         settling_time_s [s], peak_force_N [N], rms_force_error_N [N], contact_losses,
         success (1/0); NaN where a figure is None.
     """
-    from .run import _simulate, point_scenario
+    from .run import _simulate, point_builder
     out = np.full((len(values), len(_FIELDS)), np.nan)
     scns, rows = [], []
+    build = point_builder(data, follows, keys)
     for i, v in enumerate(values):
         try:
-            scns.append(point_scenario(data, follows, keys, v))
+            scns.append(build(v))
             rows.append(i)
         except Exception:  # noqa: BLE001 - an invalid point is a failed run
             out[i, 4] = 0.0

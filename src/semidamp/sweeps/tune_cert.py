@@ -92,11 +92,12 @@ def margins(data: dict, follows: bool, keys, values: np.ndarray) -> np.ndarray:
         the spectral radius (NaN for continuous control).
     """
     from ..analysis.stability import stability_verdict
-    from .run import point_scenario
+    from .run import point_builder
     out = np.empty((len(values), 2))
+    build = point_builder(data, follows, keys)
     for i, v in enumerate(values):
         try:
-            _, rho, margin = stability_verdict(point_scenario(data, follows, keys, v))
+            _, rho, margin = stability_verdict(build(v))
             out[i, 0] = margin
             out[i, 1] = np.nan if rho is None else rho
         except Exception:  # noqa: BLE001 - a point that cannot be analysed is not certified
