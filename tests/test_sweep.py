@@ -27,16 +27,21 @@ def serial():
 
 
 def test_one_row_per_run_with_every_metric_and_the_verdict(serial):
-    assert list(serial.columns) == list(BOX) + list(COLUMNS)
-    assert len(serial) == 10
-    row = serial.iloc[4]
+    """A row is the scenario's own figures: exactly ``simulate`` + ``contact_metrics`` on the
+    scalar backend, and to 1e-9 on the default (the batched kernel)."""
+    scalar = small_sweep(backend="scalar")
+    assert list(serial.columns) == list(scalar.columns) == list(BOX) + list(COLUMNS)
+    assert len(serial) == len(scalar) == 10
+    row, fast = scalar.iloc[4], serial.iloc[4]
     scn = sd.load_scenario(SCN, {**FIX, "environment.stiffness": row["environment.stiffness"],
                                  "controller.lam": row["controller.lam"]})
     res = sd.simulate(scn)
     m = sd.contact_metrics(res)
     for k, v in m.items():
         assert (v is None and math.isnan(row[k])) or row[k] == v, k
+        assert (v is None and math.isnan(fast[k])) or fast[k] == pytest.approx(v, rel=1e-9, abs=0), k
     assert row["success"] == res.success and row["stable"] == sd.stability(scn)["stable"]
+    assert fast["success"] == res.success and fast["stable"] == row["stable"]
     k = serial["environment.stiffness"]
     assert (k >= 1e3).all() and (k <= 3e4).all()
 
@@ -79,7 +84,7 @@ def test_grid_runs_every_combination():
 
 
 def test_varying_plant_mass_keeps_controller_mass_following_it():
-    df = sd.sweep("paper-fig4", grid={"plant.mass": [2.0]}, overrides={"sim.duration": 1.1})
+    df = sd.sweep("paper-fig4", grid={"plant.mass": [2.0]}, overrides={"sim.duration": 1.1}, backend="scalar")
     ref = sd.contact_metrics(sd.simulate(sd.load_scenario("paper-fig4", {"plant.mass": 2.0, "sim.duration": 1.1})))
     assert df["peak_force_N"][0] == ref["peak_force_N"]
 
@@ -153,7 +158,7 @@ def test_batch_backend_rows_match_the_scalar_rows():
     box = {"controller.period": "log:1e-4:1e-3", "environment.damping": "0:40"}
     kw = dict(vary=box, samples=12, seed=2, overrides={"sim.duration": 1.05})
     a = sd.sweep("paper-fig4", backend="batch", **kw)
-    b = sd.sweep("paper-fig4", **kw)
+    b = sd.sweep("paper-fig4", backend="scalar", **kw)
     for col in b.columns:
         if b[col].dtype == float:
             np.testing.assert_allclose(a[col], b[col], rtol=1e-9, atol=0, equal_nan=True, err_msg=col)

@@ -107,7 +107,7 @@ def point_builder(data: dict, follows: bool, keys: Sequence[str]):
 
 
 def run_points(data: dict, follows: bool, keys: Sequence[str], values: np.ndarray,
-               backend: str = "scalar") -> dict[str, np.ndarray]:
+               backend: str = "batch") -> dict[str, np.ndarray]:
     """Simulate every point of ``values`` and return the table's columns (one task).
 
     Parameters
@@ -218,7 +218,7 @@ def _gather(futures, bar):
 
 def sweep(scenario, vary: Mapping[str, Any] | Sequence[Range] | None = None, samples: int | None = None,
           grid: Mapping[str, Any] | None = None, executor=None, seed: int = 0, *, overrides=None,
-          chunk_size: int | None = None, progress: bool = False, backend: str = "scalar"):
+          chunk_size: int | None = None, progress: bool = False, backend: str = "batch"):
     """Run a scenario at every point of a box and tabulate the figures.
 
     Parameters
@@ -245,8 +245,9 @@ def sweep(scenario, vary: Mapping[str, Any] | Sequence[Range] | None = None, sam
     progress : bool
         Show a progress bar on stderr.
     backend : str
-        ``"scalar"``: the reference simulator per point; ``"batch"``: the compiled batched
-        kernel where it applies (equal to the scalar figures to 1e-9), scalar elsewhere.
+        ``"batch"`` (the default, as the command's): the compiled batched kernel where it
+        applies (equal to the scalar figures to 1e-9; needs numba, the ``sweep`` extra),
+        scalar elsewhere; ``"scalar"``: the reference simulator at every point.
 
     Returns
     -------
