@@ -32,6 +32,7 @@ bench: $(STAMP)
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_runner
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_twin
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_sweep
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_sweep_api
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.bench_batch_speed
 
 # the batched kernels against the scalar path on all 1,000 seeded scenarios of each

@@ -30,10 +30,10 @@ import numpy as np
 
 from ._common import best_of, print_table, sig
 
-N_RANDOM = 300         # scenarios of the test set, timed on both paths
-N_REAL = 300           # scenarios with the realistic actuator, timed on both paths
-N_FOLLOW = 300         # ur10-*-semiactive variants (the ideal follower), timed on both paths
-N_SENSE = 300          # ur10-*-real variants with their sensor model, timed on both paths
+N_RANDOM = 1000        # scenarios of the test set, timed on both paths
+N_REAL = 1000          # scenarios with the realistic actuator, timed on both paths
+N_FOLLOW = 1000        # ur10-*-semiactive variants (the ideal follower), timed on both paths
+N_SENSE = 1000         # ur10-*-real variants with their sensor model, timed on both paths
 
 
 def real_scenarios(n: int, seed: int = 3):

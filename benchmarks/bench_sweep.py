@@ -29,7 +29,7 @@ import numpy as np
 
 from ._common import best_of, fresh_python, print_table, sig
 
-N_EQUIV = 300          # scenarios timed on both paths
+N_EQUIV = 1000         # scenarios timed on both paths (the 1,000)
 N_BIG = 1_000_000      # the largest scaling size and the memory run
 CHUNK = 20_000
 N_WORKERS = 200_000    # scenarios of the 1-vs-2-worker comparison
