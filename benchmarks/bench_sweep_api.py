@@ -31,7 +31,8 @@ VARY = {"environment.stiffness": "log:1e3:3e5", "environment.damping": "0:40", "
 
 
 def _from_tables(data, keys, values):
-    """The point built from its tables, as :func:`point_scenario` did before ``point_builder``."""
+    """The point built from its tables with ``scenario_from_dict`` (the way sweeps built
+    each point before ``point_builder``; the box here leaves controller.mass alone)."""
     from semidamp.scenarios import scenario_from_dict
     from semidamp.sweeps.space import is_integer_key
     d = {s: dict(t) for s, t in data.items()}

@@ -33,6 +33,7 @@ def _same(a, b) -> bool:
 @pytest.mark.parametrize("kind", sorted(KINDS))
 def test_sweep_runs_each_kind(kind):
     pytest.importorskip("pandas")
+    pytest.importorskip("numba")                       # the default backend, the batched kernel
     df = sd.sweep(BASE, vary={"environment.stiffness": "log:1e3:1e4"}, samples=2, seed=3,
                   overrides={**SHORT, "controller.kind": kind})
     assert len(df) == 2

@@ -12,6 +12,8 @@ import semidamp as sd
 from semidamp.cli import main
 from semidamp.sweeps.table import COLUMNS
 
+pytest.importorskip("numba")                          # the default backend, the batched kernel
+
 SCN = "ur10-balloon-semiactive"
 FIX = {"sim.duration": 0.8}
 BOX = {"environment.stiffness": "log:1e3:3e4", "controller.lam": "0:4e4"}
@@ -197,9 +199,29 @@ def test_the_point_builder_equals_building_each_point_from_its_tables(name, vary
         assert got == scenario_from_dict(tables(values))
         assert (got.controller.mass == got.plant.mass) == follows
     bad = np.array(points[0], dtype=float)
-    bad[keys.index("plant.mass")] = -1.0
+    for key in keys:                                  # invalid in two sections: the same one is named
+        if not is_integer_key(key):
+            bad[keys.index(key)] = -1.0
     with pytest.raises(ParameterError) as want:
         scenario_from_dict(tables(bad))
     with pytest.raises(ParameterError) as got:
         build(bad)
     assert str(got.value) == str(want.value) and "plant.mass" in str(got.value)
+
+
+def test_an_unknown_backend_or_the_kernel_without_numba_is_a_clear_error(monkeypatch):
+    """``backend`` is checked before anything runs: an unknown name, and the default
+    ``"batch"`` where numba is not installed, each raise one ParameterError naming it and
+    the way out; ``backend="scalar"`` still runs."""
+    import importlib.util
+
+    from semidamp.params import ParameterError
+    with pytest.raises(ParameterError, match=r"^backend='fast': must be 'batch' or 'scalar'$"):
+        small_sweep(backend="fast")
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "numba" else real(name, *a))
+    with pytest.raises(ParameterError, match=r"needs numba: pip install 'semidamp\[sweep\]'.*backend='scalar'"):
+        small_sweep()
+    with pytest.raises(ParameterError, match="needs numba"):
+        sd.tune(SCN, uncertain={"environment.stiffness": "log:1e3:3e4"}, free={"controller.bf": "0:100"}, budget=1)
+    assert len(sd.sweep(SCN, vary=BOX, samples=2, seed=3, overrides=FIX, backend="scalar")) == 2

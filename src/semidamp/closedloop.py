@@ -159,7 +159,7 @@ def discrete_closed_loop(Phi: np.ndarray, Gamma: np.ndarray, Cy: np.ndarray, D: 
     if state is None:
         return top
     Ax, Bx, Cx = state
-    n_s, n_x = Phi.shape[0], Ax.shape[0]
+    n_s, n_x = Phi.shape[-1], np.shape(Ax)[-1]
     low = Bx @ Cy
     stack = np.broadcast_shapes(top.shape[:-2], low.shape[:-2], np.shape(Cx)[:-2], np.shape(Ax)[:-2])
     out = np.zeros(stack + (n_s + n_x, n_s + n_x))

@@ -94,12 +94,15 @@ def mode_matrices(scn, contact: bool, bv: float = 0.0, controller=None) -> tuple
     scn : Scenario
     contact : bool
         Contact mode (b_v frozen at ``bv``) or free motion.
-    bv : float
-        Frozen virtual damping [N·s/m] of the contact mode.
+    bv : float or 1-D array_like
+        Frozen virtual damping [N·s/m] of the contact mode; an array of values gives
+        the stack of their matrices (n, ·, ·), each equal to the one built alone.
     controller : Controller, optional
         A controller that describes its law (``guards()``, ``law()``); default the
         scenario's hybrid controller with the true k_e.
     """
+    if contact and np.ndim(bv) == 1:
+        bv = np.asarray(bv, dtype=float)
     return _matrix(scn, contact, bv, _Loop(scn, controller))
 
 
@@ -123,7 +126,7 @@ def _matrix(scn, contact: bool, bv, loop: _Loop) -> tuple[str, np.ndarray]:
     e, act = scn.environment, scn.actuator
     T = scn.controller.period
     free, touch = loop.free, loop.touch
-    many = contact and isinstance(bv, np.ndarray)
+    many = contact and np.ndim(bv) == 1
     if many and act.mode != "velocity" and T == 0:    # continuous: one matrix at a time
         return "continuous", np.stack([_matrix(scn, True, float(b), loop)[1] for b in bv])
     law = touch._replace(bv0=0.0 if many else float(bv), bv1=0.0, xc=0.0) if contact else free

@@ -21,7 +21,7 @@ from typing import Any
 
 from ..params import SECTIONS, ParameterError, Scenario
 
-__all__ = ["load_scenario", "list_scenarios", "parse_override", "scenario_from_dict"]
+__all__ = ["load_scenario", "list_scenarios", "parse_override", "scenario_from_dict", "section_from_table"]
 
 
 def _builtin_files() -> dict[str, Any]:
@@ -96,6 +96,39 @@ def _apply_overrides(data: dict[str, Any], overrides: Mapping[str, Any] | Iterab
         table[name] = value
 
 
+def section_from_table(section: str, table: Mapping[str, Any]):
+    """One validated parameter section (``plant``, ``controller``, …) from its table.
+
+    Parameters
+    ----------
+    section : str
+        The section's name (a key of :data:`~semidamp.params.SECTIONS`).
+    table : mapping
+        Its keys and values, as in a scenario file.
+
+    Raises
+    ------
+    ParameterError
+        An unknown section or key, or a value outside the key's valid values.
+    """
+    cls = SECTIONS.get(section)
+    if cls is None:
+        raise ParameterError(section, table, "unknown configuration section")
+    if not isinstance(table, Mapping):
+        raise ParameterError(section, table, "must be a table")
+    names = {f.name for f in fields(cls)}
+    for key, value in table.items():
+        if key not in names:
+            raise ParameterError(f"{section}.{key}", value, "unknown configuration key")
+    table = dict(table)
+    if "coefficients" in table and isinstance(table["coefficients"], list):
+        table["coefficients"] = tuple(table["coefficients"])
+    try:
+        return cls(**table)
+    except TypeError as exc:  # pragma: no cover - guarded by the key check above
+        raise ParameterError(section, table, str(exc)) from None
+
+
 def scenario_from_dict(data: Mapping[str, Any], *, default_name: str = "custom") -> Scenario:
     """Build and validate a :class:`~semidamp.params.Scenario` from nested tables.
 
@@ -105,26 +138,8 @@ def scenario_from_dict(data: Mapping[str, Any], *, default_name: str = "custom")
     if not isinstance(meta, Mapping):
         raise ParameterError("scenario", meta, "must be a table")
     meta = dict(meta)
-    kwargs: dict[str, Any] = {}
-    for section, table in data.items():
-        if section == "scenario":
-            continue
-        cls = SECTIONS.get(section)
-        if cls is None:
-            raise ParameterError(section, table, "unknown configuration section")
-        if not isinstance(table, Mapping):
-            raise ParameterError(section, table, "must be a table")
-        names = {f.name for f in fields(cls)}
-        for key, value in table.items():
-            if key not in names:
-                raise ParameterError(f"{section}.{key}", value, "unknown configuration key")
-        table = dict(table)
-        if "coefficients" in table and isinstance(table["coefficients"], list):
-            table["coefficients"] = tuple(table["coefficients"])
-        try:
-            kwargs[section] = cls(**table)
-        except TypeError as exc:  # pragma: no cover - guarded by the key check above
-            raise ParameterError(section, table, str(exc)) from None
+    kwargs: dict[str, Any] = {section: section_from_table(section, table)
+                              for section, table in data.items() if section != "scenario"}
     for key in meta:
         if key not in ("name", "description", "notes"):
             raise ParameterError(f"scenario.{key}", meta[key], "unknown configuration key")

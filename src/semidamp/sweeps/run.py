@@ -20,7 +20,7 @@ from ..params import ParameterError, Scenario
 from .space import Range, check_seed, grid_points, make_axis, make_range, sample_points
 from .table import COLUMNS, empty_columns, frame, store_row
 
-__all__ = ["sweep", "run_points", "prepare", "point_scenario", "point_builder", "CHUNK"]
+__all__ = ["sweep", "run_points", "prepare", "point_scenario", "point_builder", "check_backend", "CHUNK"]
 
 #: Largest number of points per task.
 CHUNK = 20000
@@ -71,15 +71,17 @@ def point_scenario(data: dict, follows: bool, keys: Sequence[str], values) -> Sc
 def point_builder(data: dict, follows: bool, keys: Sequence[str]):
     """``values -> Scenario``: :func:`point_scenario` for many points of one box.
 
-    The base scenario is built and validated once; a point replaces the sections its
-    keys name (``dataclasses.replace``, which validates each such section again, then
-    the scenario's cross-section checks), so it equals ``scenario_from_dict`` of the
-    changed tables, in a fraction of the time.
+    The base scenario is built and validated once; a point rebuilds only the sections
+    its keys name, from their tables with the point's values (validated again), and then
+    the scenario (its cross-section checks), keeping every other section of the base. So
+    it equals ``scenario_from_dict`` of the changed tables, in a fraction of the time,
+    and an invalid point raises the same error, naming the same key.
 
     Parameters
     ----------
     data, follows, keys
-        As in :func:`point_scenario`.
+        As in :func:`point_scenario`; ``data`` must be a valid scenario (as
+        :func:`prepare` returns it), since its base is built first.
 
     Returns
     -------
@@ -89,21 +91,41 @@ def point_builder(data: dict, follows: bool, keys: Sequence[str]):
     """
     from dataclasses import replace
 
-    from ..scenarios import scenario_from_dict
+    from ..params import SECTIONS
+    from ..scenarios import scenario_from_dict, section_from_table
     from .space import is_integer_key
     base = scenario_from_dict(data)
     plan = [(key.partition(".")[0], key.partition(".")[2], int if is_integer_key(key) else float) for key in keys]
     free_mass = follows and "plant.mass" in keys and "controller.mass" not in keys
-    sections = list(dict.fromkeys([sec for sec, _, _ in plan] + (["controller"] if free_mass else [])))
+    named = {sec for sec, _, _ in plan} | ({"controller"} if free_mass else set())
+    sections = [sec for sec in SECTIONS if sec in named]      # the file's order, as scenario_from_dict checks
 
     def build(values) -> Scenario:
-        changes: dict[str, dict[str, Any]] = {sec: {} for sec in sections}
+        changes: dict[str, dict[str, Any]] = {sec: dict(data[sec]) for sec in sections}
         for (sec, name, kind), value in zip(plan, values):
             changes[sec][name] = kind(value)
         if free_mass:
             changes["controller"]["mass"] = None      # resolved to plant.mass by Scenario
-        return replace(base, **{sec: replace(getattr(base, sec), **ch) for sec, ch in changes.items()})
+        return replace(base, **{sec: section_from_table(sec, table) for sec, table in changes.items()})
     return build
+
+
+def check_backend(backend: str) -> str:
+    """``backend`` if it names one (``"batch"``, ``"scalar"``) that can run here.
+
+    Raises
+    ------
+    ParameterError
+        Another name, or ``"batch"`` without numba (the ``sweep`` extra).
+    """
+    if backend not in ("batch", "scalar"):
+        raise ParameterError("backend", backend, "must be 'batch' or 'scalar'")
+    if backend == "batch":
+        import importlib.util
+        if importlib.util.find_spec("numba") is None:
+            raise ParameterError("backend", backend, "the batched kernel needs numba: pip install "
+                                 "'semidamp[sweep]', or run the reference simulator with backend='scalar'")
+    return backend
 
 
 def run_points(data: dict, follows: bool, keys: Sequence[str], values: np.ndarray,
@@ -259,8 +281,10 @@ def sweep(scenario, vary: Mapping[str, Any] | Sequence[Range] | None = None, sam
     Raises
     ------
     ParameterError
-        An unknown key, a malformed or empty range, samples < 1, vary and grid both given.
+        An unknown key, a malformed or empty range, samples < 1, vary and grid both given,
+        an unknown backend or ``"batch"`` without numba.
     """
+    check_backend(backend)
     data, follows, keys, points = prepare(scenario, vary=vary, samples=samples, grid=grid, seed=seed,
                                           overrides=overrides)
     n = len(points)

@@ -298,10 +298,11 @@ def tune(scenario, uncertain: Mapping[str, Any], free: Mapping[str, Any], object
     ParameterError
         An unknown key, a malformed or empty range, an empty box, a key both free and
         uncertain, an unknown objective, a bad ``max_peak``, samples, validate or
-        budget < 1.
+        budget < 1, an unknown backend or ``"batch"`` without numba.
     """
-    from .run import _base, point_scenario
+    from .run import _base, check_backend, point_scenario
     from .tune_cert import certify, margins
+    check_backend(backend)
     if objective not in OBJECTIVES:
         raise ParameterError("objective", objective, f"must be one of {', '.join(OBJECTIVES)}")
     unc, fr = _ranges(uncertain, "uncertain"), _ranges(free, "free")
