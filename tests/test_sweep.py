@@ -225,3 +225,27 @@ def test_an_unknown_backend_or_the_kernel_without_numba_is_a_clear_error(monkeyp
     with pytest.raises(ParameterError, match="needs numba"):
         sd.tune(SCN, uncertain={"environment.stiffness": "log:1e3:3e4"}, free={"controller.bf": "0:100"}, budget=1)
     assert len(sd.sweep(SCN, vary=BOX, samples=2, seed=3, overrides=FIX, backend="scalar")) == 2
+
+
+def test_the_plot_follows_the_ranges_and_a_wide_metric_gets_a_log_colour_scale():
+    """A sweep records which keys were drawn or spaced on a log scale and which linearly;
+    the plot's axes follow that (a uniform b_e over 0:40 stays linear however many decades
+    its draws span) and its colours go logarithmic when the metric spans more than two
+    decades (a diverging run's peak beside converging ones)."""
+    from matplotlib.colors import LogNorm
+
+    from semidamp.sweeps.plot import axis_scales, colour_norm
+    df = small_sweep()
+    assert df.attrs["log_axes"] == ["environment.stiffness"] and df.attrs["linear_axes"] == ["controller.lam"]
+    assert axis_scales(df, list(BOX)) == [True, False]
+    df.loc[0, "controller.lam"] = 1e-3                    # draws spanning decades: still the linear range
+    assert axis_scales(df, list(BOX)) == [True, False]
+    df.attrs.clear()                                      # a table without the record: the values decide
+    assert axis_scales(df, list(BOX)) == [True, True]
+    grid = sd.sweep("paper-fig4", grid={"controller.period": "log:1e-4:1e-3:2", "environment.damping": "0,20"},
+                    overrides={"sim.duration": 1.05})
+    assert grid.attrs["log_axes"] == ["controller.period"] and grid.attrs["linear_axes"] == []
+    norm = colour_norm(np.array([20.0, np.nan, 35.0, 1.5e6]))
+    assert isinstance(norm, LogNorm) and (norm.vmin, norm.vmax) == (20.0, 1.5e6)
+    assert colour_norm(np.array([0.1, 0.9, np.nan])) is None
+    assert colour_norm(np.array([0.0, 1e6])) is None      # a zero has no log

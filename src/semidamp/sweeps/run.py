@@ -225,6 +225,16 @@ def prepare(scenario, *, vary=None, samples=None, grid=None, seed=0, overrides=N
     return data, follows, keys, points
 
 
+def _axis_scales(vary, grid) -> dict[str, bool]:
+    """{key: True for a log range or axis, False for a linear one}, for the keys whose
+    spec says (a grid axis given by its values is left to the plot)."""
+    if vary:
+        items = vary.items() if isinstance(vary, Mapping) else ((r.key, r) for r in vary)
+        return {k: make_range(k, v).log for k, v in items}
+    return {k: v.split(":")[0].strip().lower() == "log" for k, v in grid.items()
+            if isinstance(v, str) and "," not in v and ":" in v}
+
+
 def _gather(futures, bar):
     """Results of the futures in submission order, advancing ``bar`` as each completes."""
     if bar is not None and futures:
@@ -276,7 +286,9 @@ def sweep(scenario, vary: Mapping[str, Any] | Sequence[Range] | None = None, sam
     pandas.DataFrame
         One row per point: the varied keys, every :func:`~semidamp.contact_metrics` key,
         ``success``, ``message``, ``stable`` and ``spectral_radius`` (the verdict of
-        :func:`~semidamp.stability`). Missing figures are NaN.
+        :func:`~semidamp.stability`). Missing figures are NaN. ``attrs`` holds the
+        scenario, seed, backend, and the varied keys drawn or spaced on a log scale
+        (``log_axes``) or a linear one (``linear_axes``), which the plot follows.
 
     Raises
     ------
@@ -309,4 +321,7 @@ def sweep(scenario, vary: Mapping[str, Any] | Sequence[Range] | None = None, sam
         if bar is not None:
             bar.close()
     cols = {k: np.concatenate([p[k] for p in parts]) for k in COLUMNS}
-    return frame(keys, points, cols, attrs={"scenario": data["scenario"]["name"], "seed": seed, "backend": backend})
+    scales = _axis_scales(vary, grid)
+    return frame(keys, points, cols, attrs={"scenario": data["scenario"]["name"], "seed": seed, "backend": backend,
+                                            "log_axes": [k for k in keys if scales.get(k) is True],
+                                            "linear_axes": [k for k in keys if scales.get(k) is False]})

@@ -160,7 +160,7 @@ def plot_tune(result, path) -> None:
     panels = (("own gains", result.baseline_values, result.baseline_certificate),
               ("tuned gains", result.values, result.certificate))
     if len(unc) == 1:
-        fig, ax = plt.subplots(figsize=(7, 4.5))
+        fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
         order = np.argsort(pts[:, 0])
         for name, vals, cert in panels:
             ax.plot(pts[order, 0], vals[order], "o-", ms=3, label=f"{name} (certificate {'holds' if cert.holds else 'fails'})")
@@ -172,14 +172,15 @@ def plot_tune(result, path) -> None:
             ax.set_xscale("log")
         ax.legend()
     else:
-        fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharex=True, sharey=True)
+        fig, axes = plt.subplots(1, 2, figsize=(11, 4.8), sharex=True, sharey=True,
+                                 constrained_layout=True)   # room for the titles and the colour bar
         for ax, (name, vals, cert) in zip(axes, panels):
             ok = np.isfinite(vals)
             sc = ax.scatter(pts[ok, 0], pts[ok, 1], c=vals[ok], vmin=lo, vmax=hi, cmap="viridis", s=25)
             ax.scatter(pts[~ok, 0], pts[~ok, 1], marker="x", color="grey", s=25)
-            ax.set_title(f"{name}: worst {np.nanmax(vals) if ok.any() else float('nan'):.4g}, "
-                         f"{int((~ok).sum())} without figure; certificate {'holds' if cert.holds else 'fails'}",
-                         fontsize=9)
+            ax.set_title(f"{name}: worst {np.nanmax(vals) if ok.any() else float('nan'):.4g}\n"   # two lines, so
+                         f"{int((~ok).sum())} without figure (×); certificate "                      # the two titles
+                         f"{'holds' if cert.holds else 'fails'}", fontsize=9)                          # do not meet
             ax.set_xlabel(unc[0].key)
             if unc[0].log:
                 ax.set_xscale("log")
