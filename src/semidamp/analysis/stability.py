@@ -31,7 +31,7 @@ import numpy as np
 
 from ..closedloop import continuous_matrix, sampled_matrix, speed_matrix
 from ..control import make_controller, make_speed_mode
-from ..control.base import Law, PiecewiseAffine
+from ..control.base import Law, PiecewiseAffine, PiecewiseController
 from ..control.speed import SpeedMode
 from ..plant import make_plant
 
@@ -47,7 +47,8 @@ KE_SCAN = np.logspace(0, 7, 57)
 def _region_law(controller, x: float, checked: bool = False) -> Law:
     """The law of the region a controller is in at rest at position x [m] (``checked``:
     the caller has already checked that the controller describes its law)."""
-    if not checked and not isinstance(controller, PiecewiseAffine):
+    if not checked and not isinstance(controller, (PiecewiseController, PiecewiseAffine)):   # (the class
+        # first: a Protocol's isinstance inspects the methods, 15 µs a call)
         raise TypeError(f"{type(controller).__name__} does not describe its law (guards(), law()): "
                         "its stability cannot be analysed")
     return controller.law(tuple(g.sign(x, 0.0) for g in controller.guards()))
@@ -79,7 +80,7 @@ def mode_laws(scn, controller=None) -> tuple[Law, Law, tuple[float, float]]:
         constant.
     """
     ctrl = _controller(scn, controller)
-    free = _region_law(ctrl, -scn.x_fd)                    # (the one isinstance check: a Protocol's is slow)
+    free = _region_law(ctrl, -scn.x_fd)                    # (the one check that ctrl describes its law)
     touch = _region_law(ctrl, 0.0, True)
     xs = [scn.x_fd * f for f in (0.0, 0.25, 0.5, 0.75, 1.0)]
     bvs = [float(_region_law(ctrl, x, True).damping(x)) for x in xs]
