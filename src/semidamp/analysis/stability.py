@@ -44,11 +44,10 @@ BV_POINTS = 21
 KE_SCAN = np.logspace(0, 7, 57)
 
 
-def _region_law(controller, x: float, checked: bool = False) -> Law:
-    """The law of the region a controller is in at rest at position x [m] (``checked``:
-    the caller has already checked that the controller describes its law)."""
-    if not checked and not isinstance(controller, (PiecewiseController, PiecewiseAffine)):   # (the class
-        # first: a Protocol's isinstance inspects the methods, 15 µs a call)
+def _region_law(controller, x: float) -> Law:
+    """The law of the region a controller is in at rest at position x [m]."""
+    if not isinstance(controller, (PiecewiseController, PiecewiseAffine)):   # (the class first: a
+        # Protocol's isinstance inspects the methods, 15 µs a call; the answer is the same)
         raise TypeError(f"{type(controller).__name__} does not describe its law (guards(), law()): "
                         "its stability cannot be analysed")
     return controller.law(tuple(g.sign(x, 0.0) for g in controller.guards()))
@@ -80,10 +79,10 @@ def mode_laws(scn, controller=None) -> tuple[Law, Law, tuple[float, float]]:
         constant.
     """
     ctrl = _controller(scn, controller)
-    free = _region_law(ctrl, -scn.x_fd)                    # (the one check that ctrl describes its law)
-    touch = _region_law(ctrl, 0.0, True)
+    free = _region_law(ctrl, -scn.x_fd)
+    touch = _region_law(ctrl, 0.0)
     xs = [scn.x_fd * f for f in (0.0, 0.25, 0.5, 0.75, 1.0)]
-    bvs = [float(_region_law(ctrl, x, True).damping(x)) for x in xs]
+    bvs = [float(_region_law(ctrl, x).damping(x)) for x in xs]
     return free, touch, (min(bvs), max(bvs))
 
 

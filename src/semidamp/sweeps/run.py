@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..params import ParameterError, Scenario
-from .space import Range, check_seed, grid_points, make_axis, make_range, sample_points
+from .space import Range, axis_scale, check_seed, grid_points, make_axis, make_range, sample_points
 from .table import COLUMNS, empty_columns, frame, store_row
 
 __all__ = ["sweep", "run_points", "prepare", "point_scenario", "point_builder", "check_backend", "CHUNK"]
@@ -172,7 +172,7 @@ def run_points(data: dict, follows: bool, keys: Sequence[str], values: np.ndarra
 def _simulate(scenarios, backend: str):
     """(metrics, success, message) of each scenario: the scalar path, or the batched
     kernel where it applies (:func:`semidamp.batch.run`, which falls back by itself)."""
-    if backend == "batch":
+    if check_backend(backend) == "batch":
         from ..batch import run
         return [r[:3] for r in run(scenarios)]
     from ..analysis import contact_metrics
@@ -231,8 +231,7 @@ def _axis_scales(vary, grid) -> dict[str, bool]:
     if vary:
         items = vary.items() if isinstance(vary, Mapping) else ((r.key, r) for r in vary)
         return {k: make_range(k, v).log for k, v in items}
-    return {k: v.split(":")[0].strip().lower() == "log" for k, v in grid.items()
-            if isinstance(v, str) and "," not in v and ":" in v}
+    return {k: axis_scale(v) for k, v in grid.items() if axis_scale(v) is not None}
 
 
 def _gather(futures, bar):

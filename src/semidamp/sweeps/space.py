@@ -22,7 +22,8 @@ import numpy as np
 
 from ..params import SECTIONS, ParameterError
 
-__all__ = ["Range", "parse_range", "parse_axis", "check_key", "sample_points", "grid_points", "is_integer_key"]
+__all__ = ["Range", "parse_range", "parse_axis", "axis_scale", "check_key", "sample_points", "grid_points",
+           "is_integer_key"]
 
 
 @dataclass(frozen=True)
@@ -181,15 +182,23 @@ def parse_axis(spec: str) -> tuple[str, np.ndarray]:
     return key, make_axis(key, text)
 
 
+def axis_scale(text) -> bool | None:
+    """How a grid axis is spaced by its spec: True for ``log:lo:hi:n``, False for
+    ``lo:hi:n``, None when given by its values (``a,b,c`` or a sequence)."""
+    if not isinstance(text, str) or "," in text or ":" not in text:
+        return None
+    return text.split(":")[0].strip().lower() == "log"
+
+
 def make_axis(key: str, text) -> np.ndarray:
     """The values of one grid axis from its text (see :func:`parse_axis`) or a sequence."""
-    if not isinstance(text, str):
+    log = axis_scale(text)
+    if log is None and not isinstance(text, str):
         values = np.asarray([float(v) for v in text], dtype=float)
-    elif "," in text or ":" not in text:
+    elif log is None:
         values = np.array([_number(key, p) for p in text.split(",")], dtype=float)
     else:
         parts = text.split(":")
-        log = parts[0].strip().lower() == "log"
         parts = parts[1:] if log else parts
         if len(parts) != 3:
             raise ParameterError(key, text, "malformed grid: use lo:hi:n, log:lo:hi:n or a,b,c")

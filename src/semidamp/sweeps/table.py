@@ -70,7 +70,8 @@ def frame(keys, points: np.ndarray, cols: dict[str, np.ndarray], attrs: dict | N
     points : ndarray, shape (n, len(keys))
     cols : dict of str to ndarray
     attrs : dict, optional
-        Stored in ``DataFrame.attrs`` (scenario, seed, backend).
+        Stored in ``DataFrame.attrs`` (scenario, seed, backend, and the keys on a log or a
+        linear scale: ``log_axes``, ``linear_axes``).
     """
     import pandas as pd
     data = {k: points[:, j] for j, k in enumerate(keys)}
