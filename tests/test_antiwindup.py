@@ -101,8 +101,9 @@ def test_sent_back_calculates_only_with_anti_windup(anti_windup):
 
 
 def test_plain_law_is_bit_identical_to_section_5_2():
-    """anti_windup = False: v_k = v_{k−1} + T (F_c − F)/M, clipped at max_speed (state
-    included), whatever accel_limit says; recomputed here from the F_c the kernel returns."""
+    """anti_windup = False: v_k = v_{k−1} + (T/M)(F_c − F), clipped at max_speed (state
+    included), whatever accel_limit says; recomputed here from the F_c the kernel returns
+    (the gain T/M once, as the linear model and the batched loop take it)."""
     rng = np.random.default_rng(3)
     scn = sd.load_scenario("ur10-balloon-semiactive")
     T_, M_ = scn.controller.period, scn.controller.mass
@@ -113,7 +114,7 @@ def test_plain_law_is_bit_identical_to_section_5_2():
     for k in range(400):
         x, xd, F = rng.normal(0.0, 0.01), rng.normal(0.0, 0.05), rng.normal(10.0, 20.0)
         u, mode, bv, v = f(k * T_, x, xd, F)
-        want = v_prev + T_ * (u - F) / M_
+        want = v_prev + (T_ / M_) * (u - F)
         want = min(max(want, -0.02), 0.02)
         clipped += abs(want) == 0.02
         assert v == want and speed.v_cmd == want

@@ -29,16 +29,17 @@ def advance(kind, x, v, w, dt, lag):
         return x + v * dt, v, 0.0
     if kind == RAMP:
         return x + v * dt + 0.5 * w * dt * dt, v + w * dt, w
-    e = math.exp(-dt / lag)
+    rate = 1.0 / lag                 # (invariant in a loop: LLVM computes it once)
+    e = math.exp(-dt * rate)
     gap = v - w
     v1 = w + gap * e
-    return x + w * dt + gap * lag * (1.0 - e), v1, (w - v1) / lag
+    return x + w * dt + gap * lag * (1.0 - e), v1, (w - v1) * rate
 
 
 @borrowed
 def accel(kind, v, w, lag):
     """ẍ [m/s²] of a piece at velocity v [m/s] (``sim.velocity._accel``)."""
-    return 0.0 if kind == CONST else (w if kind == RAMP else (w - v) / lag)
+    return 0.0 if kind == CONST else (w if kind == RAMP else (w - v) * (1.0 / lag))
 
 
 

@@ -28,6 +28,7 @@ from .figures import finish as write_figures
 from .held import held_coefficients
 from .locate import candidate, locate
 from .tight import law as _law
+from .tight import surface
 from .tight import tight
 
 __all__ = ["run_serial", "setup", "drive", "close", "region", "P_SIZE", "ST_SIZE", "Q_SIZE", "DONE", "READY",
@@ -182,7 +183,7 @@ def _period(p, S, stack, Q, CF, ND):
     if t_next > t_end:
         t_next = t_end
     if not sampled:
-        u = _law(p, t, x, v, ke * x + be * v)
+        u = _law(p, surface(p), t, x, v, ke * x + be * v)
         if resample:
             ru = u                                  # the event's row takes the new command
             resample = False

@@ -58,6 +58,7 @@ from .sensing import SN_SIZE, measure
 from .sensing import new_state as sensor_state
 from .speed_pieces import CONST, LAG, accel, advance, held_form, locate_piece, node_table, pieces
 from .speed_rows import close, end_phase, open_row, row, tie
+from .tight import surface
 from .tight_step import PLAIN, SPECIAL, context, load, nodes_of, plain, rare, store
 
 __all__ = ["unsupported", "parameters", "run_speed", "run_speed_batch", "PS_SIZE"]
@@ -152,9 +153,11 @@ def _run(p, out, status, Z):
         pl[2] = max(p[_K0], k_min)               # make_loop: z₀ (floored) until learned
         w1, w2 = 1.0 / p[_P0K], 1.0 / p[_P0B]
         L[5], L[6], L[7], L[8] = w1, w2, w1 * p[_K0], w2 * p[_B0]
+    sf = surface(pl)                             # x_fd and b_v's ramp, again when the learner moves pl[2]
     line = np.full(max(delay, 1), v)             # DelayLine, full of the initial velocity
     head = 0
     dv = acc * T
+    gain = T / Mc                                # SpeedMode's T/M
     follows = lag == 0.0 and not math.isfinite(acc)
     q, sst, zi = p[_SN:], sensor_state(), 0      # the sensor row, its channels' state, the next draw
     ideal = q[0] == 1.0
@@ -182,9 +185,10 @@ def _run(p, out, status, Z):
             if t >= t_due - 1e-12 * max(1.0, abs(t)):
                 k_hat = ls_update(L, xm, vm, Fm, k_hat, k_min)
                 pl[2] = k_hat if k_hat > k_min and k_hat < math.inf else k_min    # x_fd = F_d/k (eq. 5)
+                sf = surface(pl)
                 t_due = t_first + (math.floor((t - t_first) / ep + 1e-9) + 1) * ep
-        u = _law(pl, t, xm, vm, Fm)
-        vr = v_cmd + T * (u - Fm) / Mc          # section 5.2: v_cmd,k = v_cmd,k−1 + T (F_c − F)/M
+        u = _law(pl, sf, t, xm, vm, Fm)
+        vr = v_cmd + gain * (u - Fm)            # section 5.2: v_cmd,k = v_cmd,k−1 + T (F_c − F)/M
         if aw:                                   # anti-windup: the acceleration the robot applies
             if vr > v_cmd + dv:
                 vr = v_cmd + dv

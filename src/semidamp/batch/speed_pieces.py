@@ -30,8 +30,9 @@ def pieces(v, v_ref, lag, acc, dt):
     n, k0, w0, d0 = 0, 0, 0.0, 0.0
     gap = v_ref - v
     if math.isfinite(acc):
-        t_sat = (abs(gap) - acc * lag) / acc if lag > 0 else abs(gap) / acc
-        if t_sat > 0:
+        over = abs(gap) - acc * lag if lag > 0 else abs(gap)
+        if over > 0.0 and over / acc > 0:        # (divide only then: the same t_sat, the same test)
+            t_sat = over / acc
             d = min(t_sat, dt)
             n, k0, w0, d0 = 1, RAMP, math.copysign(acc, gap), d
             dt -= d

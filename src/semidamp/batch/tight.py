@@ -23,20 +23,33 @@ from . import accum as A
 from ._jit import borrowed
 from .tight_step import PLAIN, SPECIAL, context, load, nodes_of, plain, rare, store
 
-__all__ = ["law", "tight"]
+__all__ = ["law", "surface", "tight"]
 
 
 @njit(cache=True, inline="always")
-def law(p, t, x, v, F):
+def surface(p):
+    """(x_fd [m], w [m]) of the parameter row ``p``: x_fd = F_d/k_e (eq. (9), k_e = p[2],
+    the law's believed stiffness) and the half-width w = b_v,max/λ of the ramp of b_v
+    (inf without a finite b_v,max or without λ). Constants of a run: a loop computes them
+    once (and again when a learner changes p[2]), not at every sample, with the same two
+    divisions the law made there, so every command is the same to the bit."""
+    fd, ke, lam, bvmax = p[4], p[2], p[7], p[8]
+    x_fd = fd / ke if lam > 0.0 else 0.0
+    width = bvmax / lam if lam > 0.0 and math.isfinite(bvmax) else math.inf
+    return x_fd, width
+
+
+@njit(cache=True, inline="always")
+def law(p, sf, t, x, v, F):
     """F_c [N] of the hybrid controller at a sample (eqs. (3), (7), (9); the compiled
-    kernel's arithmetic), for the parameter row ``p`` of :func:`semidamp.batch.parameters`."""
+    kernel's arithmetic), for the parameter row ``p`` of :func:`semidamp.batch.parameters`
+    and its :func:`surface` ``sf``."""
     n = int(p[17])
     if x >= 0.0:
-        fd, kp2, bf, lam, bvmax, ke = p[4], p[5], p[6], p[7], p[8], p[2]
+        fd, kp2, bf, lam, bvmax = p[4], p[5], p[6], p[7], p[8]
         u = (1.0 + kp2) * fd + 0.0 * x + (-bf) * v + (-kp2) * F            # eq. (7)
         if lam > 0.0:                                                       # eq. (9)
-            x_fd = fd / ke
-            width = bvmax / lam if math.isfinite(bvmax) else math.inf
+            x_fd, width = sf
             if math.isfinite(bvmax) and (x + (-(x_fd + width)) >= 0.0 or x + (-(x_fd - width)) < 0.0):
                 bv = bvmax
             else:
@@ -65,10 +78,11 @@ def tight(p, S, stack, k, k_stop, T, x, v, u, has, rt, rx, rv, ru, ke, be, c, kk
     c00, c01, c02, c10, c11, c12 = cf
     h2 = 2.0 * h
     sampled = False
+    sf = surface(p)
     while k < k_stop:
         t = k * T
         f = ke * x + be * v
-        u = law(p, t, x, v, f)
+        u = law(p, sf, t, x, v, f)
         code, st = plain(st, ctx, ndt, h, M, c, kk, ke, be, has, rt, rx, rv, ru, ru, t, x, v, u, f)
         if code > PLAIN:
             st = rare(S, stack, st, code, t, f)

@@ -70,7 +70,7 @@ class SpeedMode:
         self.inner, self.mass, self.period = inner, float(mass), float(period)
         self.max_speed, self.accel_limit = float(max_speed), float(accel_limit)
         self.anti_windup = anti_windup
-        self._gain = self.period / self.mass
+        self._gain = self.period / self.mass      # T/M [s/kg]: the kernel, the linear model, the batched loop
         self.v_cmd = 0.0
         self.reset()
         self._kernel = None         # built by the first step(): the stability analysis never steps
@@ -103,11 +103,12 @@ class SpeedMode:
         and stores the clipped command as the integrator state; without, it is the plain
         law (no extra work per call)."""
         law = law_function(self.inner)
-        T, M, vmax = self.period, self.mass, self.max_speed
+        T, vmax = self.period, self.max_speed
+        g = self._gain                                                # T/M [s/kg]
         if not self.anti_windup:
             def f(t, x, xdot, force):
                 u, mode, bv = law(t, x, xdot, force)
-                v = self.v_cmd + T * (u - force) / M                  # section 5.2
+                v = self.v_cmd + g * (u - force)                      # section 5.2
                 if v > vmax:
                     v = vmax
                 elif v < -vmax:
@@ -120,7 +121,7 @@ class SpeedMode:
         def f_aw(t, x, xdot, force):
             u, mode, bv = law(t, x, xdot, force)
             prev = self.v_cmd
-            v = prev + T * (u - force) / M                            # section 5.2
+            v = prev + g * (u - force)                                # section 5.2
             if v > prev + dv:                                         # the robot's acceleration a
                 v = prev + dv
             elif v < prev - dv:

@@ -58,10 +58,11 @@ def advance(kind: str, x, v, w, dt, lag: float, exp=math.exp):
         return x + v * dt, v, 0.0
     if kind == "accel":
         return x + v * dt + 0.5 * w * dt * dt, v + w * dt, w
-    e = exp(-dt / lag)
+    rate = 1.0 / lag                                 # (the kernels compute it once a run)
+    e = exp(-dt * rate)
     gap = v - w
     v1 = w + gap * e
-    return x + w * dt + gap * lag * (1.0 - e), v1, (w - v1) / lag
+    return x + w * dt + gap * lag * (1.0 - e), v1, (w - v1) * rate
 
 
 def velocity_pieces(v: float, v_ref: float, lag: float, accel_limit: float, dt: float):
@@ -109,7 +110,7 @@ class DelayLine:
 
 
 def _accel(kind: str, v: float, w: float, lag: float) -> float:
-    return 0.0 if kind == "const" else (w if kind == "accel" else (w - v) / lag)
+    return 0.0 if kind == "const" else (w if kind == "accel" else (w - v) * (1.0 / lag))
 
 
 def run_velocity(scenario, speed, contact, learning, sensors) -> tuple[list[Segment], list[Event], bool, str]:
