@@ -63,7 +63,7 @@ def _phase(n=400, undecided_at=None):
     x, v = c00 * x + c01 * v + c02 * u, c10 * x + c11 * v + c12 * u
     codes, raised = [], []
     (SA, stA), (SB, stB) = states
-    st, ctx, ndt = load(SB, stB), context(SB), nodes_of(nd)
+    st, ctx, ndt = load(SB, stB), context(SB), nodes_of(nd, KE, BE)
     for k in range(1, n):
         t, f, u = k * H, KE * x + BE * v, _command(k)
         A.interval(SA, M, C, KE, KE, BE, rt, rx, rv, t, x, v, ru, u, nd, H)

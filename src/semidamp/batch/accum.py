@@ -160,15 +160,13 @@ def interval(S, M, c, k, ke, be, t0, x0, v0, t1, x1, v1, u, u_right, nodes, hn):
             for j in range(5):
                 acc += GL_WEIGHTS[j] * (fd * fd)
         else:
-            for j in range(5):
+            for j in range(5):              # F at node j from its F row (tight_step.nodes_of: the same sums)
                 if table:
-                    xj = nodes[j, 0] * x0 + nodes[j, 1] * v0 + nodes[j, 2] * u
-                    vj = nodes[j, 3] * x0 + nodes[j, 4] * v0 + nodes[j, 5] * u
+                    q0, q1, q2 = nodes[j, 0], nodes[j, 1], nodes[j, 2]
+                    q3, q4, q5 = nodes[j, 3], nodes[j, 4], nodes[j, 5]
                 else:
                     q0, q1, q2, q3, q4, q5 = Q[j]
-                    xj = q0 * x0 + q1 * v0 + q2 * u
-                    vj = q3 * x0 + q4 * v0 + q5 * u
-                e = ke * xj + be * vj - fd
+                e = (ke * q0 + be * q3) * x0 + (ke * q1 + be * q4) * v0 + (ke * q2 + be * q5) * u - fd
                 acc += GL_WEIGHTS[j] * (e * e)
         S[SQ] += acc * dt
     S[EXT_KIND] = 0.0

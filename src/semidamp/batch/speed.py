@@ -169,7 +169,7 @@ def _run(p, out, status, Z):
     events, stuck, fail, t_fail = 0, 0, FAIL_NONE, 0.0
     u = 0.0
     st, ctx, live = load(S, stack), context(S), False    # the metric state in locals while ``live`` (tight_step.plain)
-    ndt_free, ndt_lag = nodes_of(nd_free), nodes_of(nd_lag)
+    ndt_free, ndt_lag = nodes_of(nd_free, ke_e, be_e), nodes_of(nd_lag, ke_e, be_e)   # (F rows: contact's)
     for kp in range(n_periods):
         t = kp * T
         t_next = (kp + 1) * T

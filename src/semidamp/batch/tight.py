@@ -74,7 +74,7 @@ def tight(p, S, stack, k, k_stop, T, x, v, u, has, rt, rx, rv, ru, ke, be, c, kk
     F = ke x + be ẋ; ``cf`` the sub-step's coefficients, ``nd`` its Gauss–Legendre rows.
     Returns (k, x, v, u, has, rt, rx, rv, ru, sampled).
     """
-    st, ctx, ndt = load(S, stack), context(S), nodes_of(nd)
+    st, ctx, ndt = load(S, stack), context(S), nodes_of(nd, ke, be)
     c00, c01, c02, c10, c11, c12 = cf
     h2 = 2.0 * h
     sampled = False

@@ -126,11 +126,18 @@ def context(S):
 
 
 @borrowed
-def nodes_of(nd):
-    """The 5 × 6 node table ``nd`` of a step as a flat tuple (row by row), for :func:`plain`."""
-    return (nd[0, 0], nd[0, 1], nd[0, 2], nd[0, 3], nd[0, 4], nd[0, 5], nd[1, 0], nd[1, 1], nd[1, 2], nd[1, 3],
-            nd[1, 4], nd[1, 5], nd[2, 0], nd[2, 1], nd[2, 2], nd[2, 3], nd[2, 4], nd[2, 5], nd[3, 0], nd[3, 1],
-            nd[3, 2], nd[3, 3], nd[3, 4], nd[3, 5], nd[4, 0], nd[4, 1], nd[4, 2], nd[4, 3], nd[4, 4], nd[4, 5])
+def nodes_of(nd, ke, be):
+    """The 5 × 6 node table ``nd`` of a step as the flat tuple :func:`plain` reads: the ẋ
+    rows (c3, c4, c5) of the 5 nodes, then their F rows for F = ke x + be ẋ (ke [N/m],
+    be [N·s/m]: ke·c0 + be·c3, ke·c1 + be·c4, ke·c2 + be·c5), so F at a node costs three
+    products, not six (accum sums the same rows in the same order)."""
+    return (nd[0, 3], nd[0, 4], nd[0, 5], nd[1, 3], nd[1, 4], nd[1, 5], nd[2, 3], nd[2, 4], nd[2, 5],
+            nd[3, 3], nd[3, 4], nd[3, 5], nd[4, 3], nd[4, 4], nd[4, 5],
+            ke * nd[0, 0] + be * nd[0, 3], ke * nd[0, 1] + be * nd[0, 4], ke * nd[0, 2] + be * nd[0, 5],
+            ke * nd[1, 0] + be * nd[1, 3], ke * nd[1, 1] + be * nd[1, 4], ke * nd[1, 2] + be * nd[1, 5],
+            ke * nd[2, 0] + be * nd[2, 3], ke * nd[2, 1] + be * nd[2, 4], ke * nd[2, 2] + be * nd[2, 5],
+            ke * nd[3, 0] + be * nd[3, 3], ke * nd[3, 1] + be * nd[3, 4], ke * nd[3, 2] + be * nd[3, 5],
+            ke * nd[4, 0] + be * nd[4, 3], ke * nd[4, 1] + be * nd[4, 4], ke * nd[4, 2] + be * nd[4, 5])
 
 
 @njit(cache=True, inline="always")
@@ -160,13 +167,14 @@ def plain(st, ctx, nd, h, M, c, kk, ke, be, has, rt, rx, rv, uh, fc, t, x, v, fc
     and :data:`PLAIN`, with the bits of what :func:`rare` must still do on ``S`` (the
     caller runs it: no array is an argument here, see the module's note). The interval is
     the held-input plant M ẍ + c ẋ + kk x = uh [N] with F = ke x + be ẋ and ``nd`` its node
-    table for a step h [s] (:func:`nodes_of`); ∫|F_c ẋ| dt takes the command F_c = ``fc``
+    table for a step h [s] (:func:`nodes_of`: its F rows are this ke and be's, read only where
+    one of them is not 0); ∫|F_c ẋ| dt takes the command F_c = ``fc``
     [N] held over it and ``fc_right`` [N] logged at the row."""
     (energy, sq, res_t, res_f, nrows, t_prev, f_prev, seg_prev, st_t, st_f, st_seg, st_pend, st_any, xmax,
      ph_row, xp1, xp2, ph_gmax, ph_gmax_t, prev_d, prev_d_set, pl_val, pl_n, pl_t, im_l, im_l_t, im_r,
      im_r_t, xim, xim_l, gap, lo_b, hi_b, und, fscale) = st
-    (n00, n01, n02, n03, n04, n05, n10, n11, n12, n13, n14, n15, n20, n21, n22, n23, n24, n25,
-     n30, n31, n32, n33, n34, n35, n40, n41, n42, n43, n44, n45) = nd
+    (n03, n04, n05, n13, n14, n15, n23, n24, n25, n33, n34, n35, n43, n44, n45,
+     g00, g01, g02, g10, g11, g12, g20, g21, g22, g30, g31, g32, g40, g41, g42) = nd
     fd, seg, st_on, incon, band, sq_free = ctx
     # ---- is this period plain? (only the state before it is read) ----
     dt = t - rt
@@ -217,15 +225,15 @@ def plain(st, ctx, nd, h, M, c, kk, ke, be, has, rt, rx, rv, uh, fc, t, x, v, fc
         acc = sq_free
         if not (ke == 0.0 and be == 0.0):
             acc = 0.0
-            e = ke * (n00 * rx + n01 * rv + n02 * uh) + be * (n03 * rx + n04 * rv + n05 * uh) - fd
+            e = g00 * rx + g01 * rv + g02 * uh - fd
             acc += _W0 * (e * e)
-            e = ke * (n10 * rx + n11 * rv + n12 * uh) + be * (n13 * rx + n14 * rv + n15 * uh) - fd
+            e = g10 * rx + g11 * rv + g12 * uh - fd
             acc += _W1 * (e * e)
-            e = ke * (n20 * rx + n21 * rv + n22 * uh) + be * (n23 * rx + n24 * rv + n25 * uh) - fd
+            e = g20 * rx + g21 * rv + g22 * uh - fd
             acc += _W2 * (e * e)
-            e = ke * (n30 * rx + n31 * rv + n32 * uh) + be * (n33 * rx + n34 * rv + n35 * uh) - fd
+            e = g30 * rx + g31 * rv + g32 * uh - fd
             acc += _W3 * (e * e)
-            e = ke * (n40 * rx + n41 * rv + n42 * uh) + be * (n43 * rx + n44 * rv + n45 * uh) - fd
+            e = g40 * rx + g41 * rv + g42 * uh - fd
             acc += _W4 * (e * e)
         sq_add = acc * dt
     ext, fs, ext_t, df0 = False, 0.0, 0.0, 0.0
