@@ -133,3 +133,33 @@ def test_the_lanes_give_the_per_run_loops_figures_to_the_bit():
         run_serial(rows, REF, RST)
         assert (OUT.view(np.int64) == REF.view(np.int64)).all() and (ST.view(np.int64) == RST.view(np.int64)).all()
         assert taken >= share * periods[-len(rows):].sum()
+
+
+@pytest.mark.parametrize("overrides", [
+    {},                                                                   # λ = 0: eq. (7) alone
+    {"controller.lam": 3e5},                                              # eq. (9), b_v unbounded
+    {"controller.lam": 3e5, "controller.bv_max": 250.0},                  # eq. (9) with its ramp's ends
+])
+def test_the_batched_law_is_the_compiled_kernel_to_the_bit(overrides):
+    """The batched law with x_fd and b_v's ramp computed once a run (batch.tight.surface)
+    gives the commands of the scalar controller's compiled kernel, bit for bit, on both
+    sides of the surface and across the ramp's ends, and again after a learner changes
+    the believed stiffness (the row's k_e, the controller's set_stiffness)."""
+    from semidamp.batch.tight import law, surface
+    from semidamp.control import make_controller
+    from semidamp.control.base import law_function
+    rng = np.random.default_rng(7)
+    scn = sd.load_scenario("paper-fig8", overrides)
+    ctrl = make_controller(scn)
+    f, p = law_function(ctrl), batch.parameters(scn).copy()
+    for k_learned in (None, 0.7 * scn.environment.stiffness, 1.9 * scn.environment.stiffness):
+        if k_learned is not None:
+            ctrl.set_stiffness(k_learned)
+            p[2] = k_learned
+        sf = surface(p)
+        x_fd = scn.controller.force_desired / p[2]
+        for _ in range(300):
+            t = float(rng.uniform(0.0, scn.sim.duration))
+            x = float(rng.choice([rng.uniform(-0.02, 0.0), x_fd * rng.uniform(0.0, 2.0), x_fd, 0.0]))
+            v, F = float(rng.normal(0.0, 0.1)), float(rng.normal(20.0, 30.0))
+            assert law(p, sf, t, x, v, F) == f(t, x, v, F)[0]
