@@ -196,9 +196,10 @@ def plain(st, ctx, nd, h, M, c, kk, ke, be, has, rt, rx, rv, uh, fc, t, x, v, fc
         xs0 = _turn(M, c, kk, ke, be, rx, rv, uh, dt)
     e_add = 0.0
     if fc != 0.0:
-        if rv * v > 0.0 and m0 * m1 > 0.0:
+        if rv * v > 0.0 and m0 * m1 >= 0.0:
             # ẋ keeps its sign and is monotone (ẍ of one region has at most one zero in a
-            # sub-step, as ρh <= 1/4): ∫|F_c ẋ| dt is |F_c||Δx|, what the nodes sum to
+            # sub-step, as ρh <= 1/4, so a zero at an end is the only one; a speed-mode piece's
+            # ẍ is 0, ±a or one exponential): ∫|F_c ẋ| dt is |F_c||Δx|, what the nodes sum to
             e_add = abs(fc) * abs(x - rx)
         else:
             v0, v1, v2 = n03 * rx + n04 * rv + n05 * uh, n13 * rx + n14 * rv + n15 * uh, n23 * rx + n24 * rv + n25 * uh
