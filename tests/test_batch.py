@@ -136,8 +136,9 @@ def test_the_lanes_give_the_per_run_loops_figures_to_the_bit():
 
 
 @pytest.mark.parametrize("overrides", [
-    {},                                                                   # λ = 0: eq. (7) alone
-    {"controller.lam": 3e5},                                              # eq. (9), b_v unbounded
+    {"controller.lam": 0.0},                                              # λ = 0: eq. (7) alone
+    {},                                                                   # paper-fig8's λ, b_v unbounded
+    {"controller.lam": 3e5},                                              # eq. (9), another λ
     {"controller.lam": 3e5, "controller.bv_max": 250.0},                  # eq. (9) with its ramp's ends
 ])
 def test_the_batched_law_is_the_compiled_kernel_to_the_bit(overrides):

@@ -107,3 +107,13 @@ def test_a_new_force_scale_with_an_undecided_peak_is_special():
     k = 1 + int(np.flatnonzero(np.array(raised) & (np.array(codes) != SPECIAL))[0])
     codes, raised = _phase(undecided_at=k)
     assert raised[-1] and codes[-1] == SPECIAL   # its bounds would move with the threshold
+
+
+def test_root_of_takes_a_bracket_with_two_equal_values():
+    """A caller tests a bracket's signs on its own values, so root_of may get one whose two
+    ends are equal (here ẋ of a free, frictionless, unforced stretch: constant): it answers
+    with a time inside it (no secant through two equal values, no ZeroDivisionError)."""
+    from semidamp.batch.locate import root_of
+    for which in (0, 1, 2):
+        t = root_of(which, 2.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.3, 0.0, 0.0, 0.0, 1e-3)
+        assert 0.0 <= t <= 1e-3

@@ -119,9 +119,8 @@ def interval(S, M, c, k, ke, be, t0, x0, v0, t1, x1, v1, u, u_right, nodes, hn):
     where the interval is that long (to 1e-9)."""
     dt = t1 - t0
     fd = S[FD]
-    im = 1.0 / M                                     # (tight_step.plain: the same operations)
-    a0 = (u - c * v0 - k * x0) * im
-    a1 = (u - c * v1 - k * x1) * im
+    a0 = (u - c * v0 - k * x0) / M
+    a1 = (u - c * v1 - k * x1) / M
     table = nodes.shape[0] == 5 and abs(dt - hn) <= 1e-9 * hn
     if not table and (u != 0.0 or (S[ST_ON] == 1.0 and not (ke == 0.0 and be == 0.0))):
         # the coefficient rows at the 5 nodes of this shorter interval, once for both integrals

@@ -105,8 +105,9 @@ def _pass(F):
             for i in range(_NPOLY - 1, -1, -1):
                 acc = acc * t + F[_POLY + i * _B + j]
             u = acc + F[_KP1 + j] * x + F[_KD + j] * v + 0.0 * f
-            # plain's tests: a previous row one step back, no turn of ẋ, ẍ of one sign
-            # (∫|F_c ẋ| dt = |F_c||Δx|); x < 0 (the law's free side); and |F| within the scale,
+            # plain's tests: a previous row one step back, no turn of ẋ, ẍ of one sign, strictly
+            # (∫|F_c ẋ| dt = |F_c||Δx|; plain also takes a zero of ẍ at an end: such a period runs
+            # there, to the same bits); x < 0 (the law's free side); and |F| within the scale,
             # which plain would raise but a lane does not carry (_take writes no scale back)
             dt = t - rt
             m0 = ru - c * rv - 0.0 * rx

@@ -105,9 +105,11 @@ def root_of(which, M, c, k, ke, be, x0, v0, u, level, a, b):
     if fb == 0.0:
         return b
     up = fa < 0.0
-    t = a - fa * ((b - a) / (fb - fa))          # the secant's root: one Newton step nearer than the midpoint
-    if not a < t < b:
-        t = 0.5 * (a + b)
+    t = 0.5 * (a + b)
+    if fb != fa:                                 # (a caller's bracket may hold two equal values)
+        ts = a - fa * ((b - a) / (fb - fa))      # the secant's root: one Newton step nearer than the midpoint
+        if a < ts < b:
+            t = ts
     for _ in range(200):
         f, df, scale = _out_scale(which, M, c, k, ke, be, x0, v0, u, level, t)
         if abs(f) <= 8.0 * EPS * scale:          # zero to rounding: a closer t is noise

@@ -29,7 +29,7 @@ def advance(kind, x, v, w, dt, lag):
         return x + v * dt, v, 0.0
     if kind == RAMP:
         return x + v * dt + 0.5 * w * dt * dt, v + w * dt, w
-    rate = 1.0 / lag                 # (invariant in a loop: LLVM computes it once)
+    rate = 1.0 / lag                 # (sim.velocity.advance: the same operations)
     e = math.exp(-dt * rate)
     gap = v - w
     v1 = w + gap * e

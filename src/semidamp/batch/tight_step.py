@@ -239,8 +239,7 @@ def plain(st, ctx, nd, h, M, c, kk, ke, be, has, rt, rx, rv, uh, fc, t, x, v, fc
         sq_add = acc * dt
     ext, fs, ext_t, df0 = False, 0.0, 0.0, 0.0
     if incon:
-        im = 1.0 / M                               # (invariant in a loop: computed once)
-        df0, df1 = ke * rv + be * (m0 * im), ke * v + be * (m1 * im)
+        df0, df1 = ke * rv + be * (m0 / M), ke * v + be * (m1 / M)    # (held_eval's ẍ: root_of's own ends)
         if ((df0 > 0.0 > df1) or (df0 < 0.0 < df1)) and not special:     # an extremum of F inside
             fs, ts = _peak(M, c, kk, ke, be, rx, rv, uh, dt)
             ext, ext_t = True, rt + ts

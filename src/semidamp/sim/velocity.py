@@ -58,7 +58,7 @@ def advance(kind: str, x, v, w, dt, lag: float, exp=math.exp):
         return x + v * dt, v, 0.0
     if kind == "accel":
         return x + v * dt + 0.5 * w * dt * dt, v + w * dt, w
-    rate = 1.0 / lag                                 # (the kernels compute it once a run)
+    rate = 1.0 / lag                                 # (batch.motion.advance: the same operations)
     e = exp(-dt * rate)
     gap = v - w
     v1 = w + gap * e
