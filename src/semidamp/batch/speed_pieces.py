@@ -31,8 +31,8 @@ def pieces(v, v_ref, lag, acc, dt):
     gap = v_ref - v
     if math.isfinite(acc):
         over = abs(gap) - acc * lag if lag > 0 else abs(gap)
-        if over > 0.0 and over / acc > 0:        # (divide only then: the same t_sat, the same test)
-            t_sat = over / acc
+        t_sat = over / acc if over > 0.0 else 0.0      # (divide only then: the same t_sat, the same test)
+        if t_sat > 0:
             d = min(t_sat, dt)
             n, k0, w0, d0 = 1, RAMP, math.copysign(acc, gap), d
             dt -= d

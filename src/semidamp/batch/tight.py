@@ -31,9 +31,9 @@ def surface(p):
     """(x_fd [m], w [m]) of the parameter row ``p``: x_fd = F_d/k_e (eq. (9), k_e = p[2],
     the law's believed stiffness) and the half-width w = b_v,max/λ of the ramp of b_v
     (inf without a finite b_v,max or without λ; x_fd is 0 without λ, where the law does
-    not read it). Constants of a run: a loop computes them
-    once (and again when a learner changes p[2]), not at every sample, with the same two
-    divisions the law made there, so every command is the same to the bit."""
+    not read it). Constants of a run: a loop computes them once (and again when a learner
+    changes p[2]), not at every sample, with the same two divisions the law made there, so
+    every command is the same to the bit."""
     fd, ke, lam, bvmax = p[4], p[2], p[7], p[8]
     x_fd = fd / ke if lam > 0.0 else 0.0
     width = bvmax / lam if lam > 0.0 and math.isfinite(bvmax) else math.inf
